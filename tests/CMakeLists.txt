@@ -16,7 +16,7 @@ function(aero_add_test_exe name)
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
 endfunction()
 
-aero_add_test_exe(test_core test_lti.cpp test_linearize_trim.cpp test_integrator_interface.cpp test_step_metrics.cpp
+aero_add_test_exe(test_core test_range_monitor.cpp test_lti.cpp test_linearize_trim.cpp test_integrator_interface.cpp test_step_metrics.cpp
   test_parameter.cpp
   test_controllers.cpp)
 target_link_libraries(test_core PRIVATE aero::core)

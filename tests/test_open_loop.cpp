@@ -177,3 +177,48 @@ TEST_CASE("the linear plant reports absolute speed and road, like the nonlinear 
   }
   CHECK(v_li.front() == c.plant.base.speed_m_per_s);
 }
+
+TEST_CASE("the flap-angle monitor fires at the first sample past the stop the contact event locates", "[open-loop][range-monitor]") {
+  // A 5 N·m step drives the seed's flap past 90°. The monitor (hard stops off) reports the first
+  // output sample beyond π/2; the same run with the stops on locates the contact by root finding
+  // (an independent method): it must lie in the output interval that ends at that sample.
+  Config free = scenario(5.0, 0.5);
+  const ScenarioResult r = run_scenario(free, PlantSelection::kNonlinear);
+  const RunSummary& s = r.summaries.front();
+  REQUIRE(s.diverged);
+  REQUIRE(s.warnings.size() == 1);
+  const RangeWarning& w = s.warnings.front();
+  CHECK(w.stem == "alpha");
+  CHECK(w.condition == "above");
+  CHECK(w.limit == free.actuator.angle_max_rad);
+
+  Config stopped = free;
+  stopped.actuator.hard_stops = true;
+  const ScenarioResult c = run_scenario(stopped, PlantSelection::kNonlinear);
+  REQUIRE_FALSE(c.runs.front().integration.events.empty());
+  const double contact = c.runs.front().integration.events.front().t;
+  CHECK(contact > w.first_time_s - free.scenario.output_step_s);
+  CHECK(contact <= w.first_time_s);
+  CHECK(c.summaries.front().warnings.empty());  // with the stops on the flap stays in its travel
+
+  // --strict stops the run at that very sample.
+  free.scenario.strict = true;
+  try {
+    (void)run_scenario(free, PlantSelection::kNonlinear);
+    FAIL("a strict run past the flap's travel must throw");
+  } catch (const RangeViolationError& e) {
+    CHECK(e.warning().first_time_s == w.first_time_s);
+    CHECK(e.warning().value == w.value);
+  }
+}
+
+TEST_CASE("the default closed loop and the high-fidelity car stay in the model's range", "[open-loop][range-monitor]") {
+  for (const std::string file : {"", "/configs/high-fidelity.toml"}) {
+    const Config config = file.empty() ? Config{} : load_config(std::string(AERO_SOURCE_DIR) + file, {});
+    const ScenarioResult r = run_scenario(config, PlantSelection::kBoth);
+    for (const RunSummary& s : r.summaries) {
+      CHECK(s.warnings.empty());
+      CHECK_FALSE(s.diverged);
+    }
+  }
+}

@@ -130,6 +130,7 @@ int run_simulate(const Config& config, const std::string& plant_name, const std:
 
   if (json) {
     print_json(summary);
+    std::cerr << warnings_text(result);  // the text report has them; with --json, stderr does
   } else {
     std::cout << simulation_text(config, result);
     std::cout << fmt::format("Wrote {0}/timeseries.csv, {0}/summary.json", files.directory().string());
@@ -232,6 +233,7 @@ struct Cli {
   std::string rise_limits = "0.1,0.9";
   double settling_threshold = 0.02;
   std::string solver_choice;
+  bool strict = false;
   std::string tolerances_text = "1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9,1e-10";
   int repeats = 3;
   std::string study_dir = "out/study";
@@ -282,6 +284,8 @@ void add_model_commands(CLI::App& app, Cli& c) {
   c.sim_cmd->add_option("--solver", c.solver_choice,
                         "integration back end (overrides solver.name), or 'all': run every applicable back end and "
                         "report the largest discrepancy per signal against the tightest one");
+  c.sim_cmd->add_flag("--strict", c.strict,
+                      "stop at the first physical-range violation with an error and no output (scenario.strict)");
 }
 
 void add_study_commands(CLI::App& app, Cli& c) {
@@ -386,7 +390,9 @@ int run_study_solvers(const Cli& c, const Config& config) {
                 });
 }
 
-int run_simulate_command(const Cli& c, const Config& config) {
+int run_simulate_command(const Cli& c, const Config& loaded) {
+  Config config = loaded;
+  if (c.strict) config.scenario.strict = true;
   if (c.solver_choice == "all") {
     const CrossCheck check = cross_check(config, parse_plant_selection(c.plant));
     return report(c.json, [&] { return cross_check_json(check); }, [&] { return format_cross_check(check); });
@@ -396,8 +402,9 @@ int run_simulate_command(const Cli& c, const Config& config) {
   }
   std::vector<std::string> assignments = c.common.assignments;
   assignments.push_back("solver.name=" + c.solver_choice);
-  const Config with_solver = load_config(
+  Config with_solver = load_config(
       c.common.config_file.empty() ? std::nullopt : std::optional<std::string>(c.common.config_file), assignments);
+  with_solver.scenario.strict = config.scenario.strict;
   return run_simulate(with_solver, c.plant, c.out_dir, c.json, metric_options(c.rise_limits, c.settling_threshold));
 }
 

@@ -128,6 +128,10 @@ std::vector<Descriptor> scenario_keys() {
                                "output grid spacing (<= t_end_s, at most 1e7 samples)",
                                "resolves the 7.9 Hz flap mode with about 125 points per period",
                                AERO_FIELD(scenario.output_step_s)),
+      flag_parameter<Config>("scenario.strict",
+                             "stop a run at its first physical-range violation, with an error and no output "
+                             "(same as simulate --strict)",
+                             "default: report violations as warnings", AERO_FIELD(scenario.strict)),
   };
 }
 

@@ -311,12 +311,42 @@ double steady_state_error_percent(const StepInfo& info, double demand) {
 
 }  // namespace
 
+std::string run_status(const RunSummary& summary) { return summary.diverged ? "diverged" : "ok"; }
+
+std::string warnings_text(const ScenarioResult& r) {
+  std::string out;
+  for (std::size_t i = 0; i < r.runs.size(); ++i) {
+    for (const RangeWarning& w : r.summaries[i].warnings) {
+      out += fmt::format("warning: {} run: {}\n", r.runs[i].plant, w.message);
+    }
+    if (r.summaries[i].diverged) {
+      out += fmt::format("warning: {} run: status diverged: its results beyond t = {:.6g} s are outside the model's "
+                         "validity (--strict stops there with an error)\n",
+                         r.runs[i].plant, r.summaries[i].warnings.front().first_time_s);
+    }
+  }
+  return out;
+}
+
+nlohmann::json warnings_json(const ScenarioResult& r) {
+  nlohmann::json list = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.runs.size(); ++i) {
+    for (const RangeWarning& w : r.summaries[i].warnings) {
+      list.push_back({{"plant", r.runs[i].plant}, {"signal", w.stem + "_" + w.unit}, {"condition", w.condition},
+                      {"first_time_s", w.first_time_s}, {"value", json_number(w.value)},
+                      {"limit", json_number(w.limit)}, {"diverges", w.diverges}, {"message", w.message}});
+    }
+  }
+  return list;
+}
+
 nlohmann::json simulation_json(const Config& config, const ScenarioResult& r) {
   nlohmann::json runs = nlohmann::json::array();
   for (std::size_t i = 0; i < r.runs.size(); ++i) {
     const PlantRun& run = r.runs[i];
     const auto& traction = run.signal("traction");
     nlohmann::json entry = {{"plant", run.plant},
+                            {"status", run_status(r.summaries[i])},
                             {"solver", run.integration.solver},
                             {"stats", stats_json(run.integration.stats)},
                             {"final_traction_N", traction.back()},
@@ -353,6 +383,7 @@ nlohmann::json simulation_json(const Config& config, const ScenarioResult& r) {
                       {"trim", trim_json(config, r.setup.trim)},
                       {"samples", r.t_s.size()},
                       {"runs", runs},
+                      {"warnings", warnings_json(r)},
                       {"versions", versions_json()}};
   if (r.setup.closed_loop) {
     j["loop"] = {{"controller", {{"num", r.setup.controller->num}, {"den", r.setup.controller->den}}},
@@ -479,7 +510,7 @@ std::string simulation_text(const Config& config, const ScenarioResult& r) {
   }
   out += "  solver statistics:\n";
   for (const PlantRun& run : r.runs) out += fmt::format("    {:<10} {}\n", run.plant, run.integration.brief_report());
-  return out;
+  return out + warnings_text(r);
 }
 
 }  // namespace aero::app

@@ -267,13 +267,38 @@ const std::vector<double>& PlantRun::signal(const std::string& stem) const {
   throw std::invalid_argument(fmt::format("no signal '{}' in the {} run", stem, plant));
 }
 
-PlantRun simulate(const ScenarioProblem& scenario, const Integrator& integrator, const IntegratorOptions& options) {
+namespace {
+
+/// The signals of `run` at its recorded samples.
+void evaluate_run_signals(const ScenarioProblem& scenario, PlantRun& run) {
+  const std::size_t n = run.integration.t.size();
+  run.values.assign(scenario.signals.size(), std::vector<double>(n));
+  Vector out(static_cast<Eigen::Index>(scenario.signals.size()));
+  for (std::size_t k = 0; k < n; ++k) {
+    scenario.evaluate_signals(run.integration.t[k], run.integration.x[k], out);
+    for (std::size_t i = 0; i < scenario.signals.size(); ++i) run.values[i][k] = out[static_cast<Eigen::Index>(i)];
+  }
+}
+
+/// "; before it failed: <first range warning>" for a failed run that had left its valid range.
+std::string range_note(const ScenarioProblem& scenario, PlantRun& run, const std::vector<RangeRule>& ranges) {
+  if (ranges.empty() || run.integration.t.empty()) return "";
+  evaluate_run_signals(scenario, run);
+  const std::vector<RangeWarning> warnings = check_ranges(ranges, run.signals, run.integration.t, run.values);
+  return warnings.empty() ? "" : "; before it failed, " + warnings.front().message;
+}
+
+}  // namespace
+
+PlantRun simulate(const ScenarioProblem& scenario, const Integrator& integrator, const IntegratorOptions& options,
+                  const std::vector<RangeRule>& ranges) {
   PlantRun run;
   run.plant = scenario.plant;
   run.signals = scenario.signals;
   run.integration = integrator.integrate(scenario.problem, scenario.t0, scenario.x0, options);
   if (!run.integration.ok()) {
     IntegrationFailure failure = run.integration.failure;
+    failure.message += range_note(scenario, run, ranges);
     const Vector& x = failure.x;
     if (x.size() == scenario.x0.size()) {
       // The states furthest outside their normal range: |x − x0| relative to max(|x0|, atol/rtol),
@@ -299,13 +324,7 @@ PlantRun simulate(const ScenarioProblem& scenario, const Integrator& integrator,
     throw IntegrationError(run.integration.solver.empty() ? integrator.name() : run.integration.solver,
                            std::move(failure));
   }
-  const std::size_t n = run.integration.t.size();
-  run.values.assign(scenario.signals.size(), std::vector<double>(n));
-  Vector out(static_cast<Eigen::Index>(scenario.signals.size()));
-  for (std::size_t k = 0; k < n; ++k) {
-    scenario.evaluate_signals(run.integration.t[k], run.integration.x[k], out);
-    for (std::size_t i = 0; i < scenario.signals.size(); ++i) run.values[i][k] = out[static_cast<Eigen::Index>(i)];
-  }
+  evaluate_run_signals(scenario, run);
   return run;
 }
 
@@ -354,23 +373,44 @@ void add_disturbance_metrics(const Config& config, const StepInfoOptions& metric
 
 }  // namespace
 
+RangeViolationError::RangeViolationError(const std::string& plant, RangeWarning warning)
+    : std::runtime_error(fmt::format("--strict: the {} run stopped at t = {:.6g} s: {}", plant, warning.first_time_s,
+                                     warning.message)),
+      warning_(std::move(warning)) {}
+
+std::vector<RangeRule> scenario_ranges(const Config& config) {
+  return models::physical_ranges(config.plant, hard_stops(config.actuator));
+}
+
+std::function<void(double, VectorConstRef)> strict_observer(const ScenarioProblem& scenario,
+                                                            const std::vector<RangeRule>& ranges) {
+  auto monitor = std::make_shared<RangeMonitor>(ranges, scenario.signals);
+  auto values = std::make_shared<Vector>(static_cast<Eigen::Index>(scenario.signals.size()));
+  return [&scenario, monitor, values](double t, VectorConstRef x) {
+    scenario.evaluate_signals(t, x, *values);
+    if (monitor->observe(t, *values)) throw RangeViolationError(scenario.plant, monitor->warnings().front());
+  };
+}
+
 ScenarioResult run_scenario(const Config& config, PlantSelection plants, const StepInfoOptions& metrics) {
   validate(metrics);
   ScenarioResult result;
   result.setup = make_setup(config);
   const std::vector<ScenarioProblem> problems = build_scenario(config, result.setup, plants);
   const auto integrator = solvers::make_integrator(config.solver.name);
+  const std::vector<RangeRule> ranges = scenario_ranges(config);
   result.t_s = problems.front().output_times;
   for (const ScenarioProblem& sp : problems) {
     IntegratorOptions options = integrator_options(config.solver, result.t_s, sp.problem.state_names);
     bound_run(options, config.solver, sp.problem, sp.t0, sp.x0);
-    result.runs.push_back(simulate(sp, *integrator, options));
+    if (config.scenario.strict) options.output_observer = strict_observer(sp, ranges);
+    result.runs.push_back(simulate(sp, *integrator, options, ranges));
   }
   const PlantRun* nl = result.run("nonlinear");
   const PlantRun* li = result.run("linear");
   if (nl && li) result.traction_deviation = deviation(nl->signal("traction"), li->signal("traction"));
   for (const PlantRun& r : result.runs) {
-    result.summaries.push_back(models::summarize_run(r.integration.t, r.signals, r.values));
+    result.summaries.push_back(models::summarize_run(r.integration.t, r.signals, r.values, ranges));
   }
   if (result.setup.closed_loop) {
     for (std::size_t i = 0; i < problems.size(); ++i) {

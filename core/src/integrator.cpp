@@ -28,6 +28,12 @@ IntegrationError::IntegrationError(const std::string& solver, IntegrationFailure
                                      failure.t, failure.h, failure.flag, failure.message)),
       failure_(std::move(failure)) {}
 
+void record_output(IntegratorResult& result, const IntegratorOptions& options, double t, VectorConstRef x) {
+  result.t.push_back(t);
+  result.x.emplace_back(x);
+  if (options.output_observer) options.output_observer(t, x);
+}
+
 const IntegratorResult& IntegratorResult::require_success() const {
   if (!ok()) throw IntegrationError(solver, failure);
   return *this;

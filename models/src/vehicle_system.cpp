@@ -196,8 +196,29 @@ bool is_seed_equivalent(const VehiclePlantParameters& p) {
          p.motor.damping_N_m_s_per_rad == 0.0 && p.tire.model == TireModel::kRigid && p.tire.load_sensitivity == 0.0;
 }
 
+std::vector<RangeRule> physical_ranges(const VehiclePlantParameters& p, const HardStopParameters& stops) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<RangeRule> rules;
+  if (!stops.enabled) {
+    rules.push_back({"alpha", stops.angle_min_rad, stops.angle_max_rad, true, "flap angle",
+                     "the flap's travel from actuator.angle_min_rad to actuator.angle_max_rad, with the hard stops off "
+                     "(actuator.hard_stops = false)"});
+  }
+  if (p.tire.model == TireModel::kRigid) {
+    rules.push_back({"normal_force", 0.0, inf, true, "normal force",
+                     "the rigid tyre (tire.model = \"rigid\") cannot pull the car down; the wheel would lift off"});
+  }
+  rules.push_back({"speed", 0.0, inf, true, "speed", "the car would be reversing"});
+  const double i_max = p.motor.current_limit_A;
+  rules.push_back({"motor_current", -i_max, i_max, false, "motor current",
+                   "the drive's peak current motor.current_limit_A; the real drive would trip"});
+  const double v_sup = p.motor.supply_voltage_V;
+  rules.push_back({"motor_voltage", -v_sup, v_sup, false, "motor voltage", "the supply motor.supply_voltage_V"});
+  return rules;
+}
+
 RunSummary summarize_run(const std::vector<double>& t, const std::vector<SignalInfo>& signals,
-                         const std::vector<std::vector<double>>& values) {
+                         const std::vector<std::vector<double>>& values, const std::vector<RangeRule>& ranges) {
   const auto signal = [&](const std::string& stem) -> const std::vector<double>& {
     return values[static_cast<std::size_t>(signal_index(signals, stem))];
   };
@@ -217,6 +238,8 @@ RunSummary summarize_run(const std::vector<double>& t, const std::vector<SignalI
     if (signals[i].stem != "motor_current") continue;
     for (double c : values[i]) sum.peak_abs_current_A = std::max(sum.peak_abs_current_A, std::abs(c));
   }
+  sum.warnings = check_ranges(ranges, signals, t, values);
+  sum.diverged = std::any_of(sum.warnings.begin(), sum.warnings.end(), [](const RangeWarning& w) { return w.diverges; });
   return sum;
 }
 

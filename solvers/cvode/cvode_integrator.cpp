@@ -274,8 +274,7 @@ IntegratorResult integrate_with_cvode(int lmm, const char* solver_name, const Od
   for (std::size_t k = 0; k < options.output_times.size() && !finished; ++k) {
     const double t_out = options.output_times[k];
     if (t_out == t0) {  // Only the first output time can equal t0 (validated): x(t0) = x0 exactly.
-      result.t.push_back(t_out);
-      result.x.emplace_back(x0);
+      record_output(result, options, t_out, x0);
       continue;
     }
     if (interrupt_requested() != 0) throw Interrupted(t_now);  // SIGINT/SIGTERM, polled once per output interval
@@ -314,8 +313,7 @@ IntegratorResult integrate_with_cvode(int lmm, const char* solver_name, const Od
       if (flag != CV_ROOT_RETURN) {
         // CV_SUCCESS (interpolated at t_out) or CV_TSTOP_RETURN (landed on t_end): either way CVODE
         // sets t_reached = t_out exactly. Record what CVODE reports, so the tests can hold it to that.
-        result.t.push_back(t_reached);
-        result.x.emplace_back(y_view);
+        record_output(result, options, t_reached, y_view);
         break;
       }
       // An event at t* = t_reached, with y = x(t*) from CVODE's interpolant.
@@ -327,8 +325,7 @@ IntegratorResult integrate_with_cvode(int lmm, const char* solver_name, const Od
       const bool stop = detail::apply_event_actions(problem, found, t_reached, y_view, result);
       const bool at_output = indistinguishable(t_reached, t_out);
       if (stop) {
-        result.t.push_back(at_output ? t_out : t_reached);
-        result.x.emplace_back(y_view);
+        record_output(result, options, at_output ? t_out : t_reached, y_view);
         finished = true;
         break;
       }
@@ -347,8 +344,7 @@ IntegratorResult integrate_with_cvode(int lmm, const char* solver_name, const Od
       check_setup(CVodeReInit(mem, t_reached, y.get()), "CVodeReInit", data);
       set_stop_time(t_reached);
       if (at_output) {
-        result.t.push_back(t_out);
-        result.x.emplace_back(y_view);
+        record_output(result, options, t_out, y_view);
         break;
       }
     }

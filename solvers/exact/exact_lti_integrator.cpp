@@ -70,8 +70,7 @@ IntegratorResult ExactLtiIntegrator::do_integrate(const OdeProblem& problem, dou
   double t = t0;
   for (const double t_out : options.output_times) {
     if (t_out == t0) {  // only the first output may equal t0 (validated)
-      result.t.push_back(t_out);
-      result.x.push_back(x);
+      record_output(result, options, t_out, x);
       continue;
     }
     if (interrupt_requested() != 0) throw Interrupted(t);  // SIGINT/SIGTERM, polled once per output interval
@@ -88,8 +87,7 @@ IntegratorResult ExactLtiIntegrator::do_integrate(const OdeProblem& problem, dou
     ++result.stats.steps;
     result.stats.last_step_s = t_out - t;
     t = t_out;
-    result.t.push_back(t_out);
-    result.x.push_back(x);
+    record_output(result, options, t_out, x);
   }
   return result;
 }

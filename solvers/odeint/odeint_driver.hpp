@@ -140,8 +140,7 @@ class Driver {
     x_out_.resize(n);
     std::size_t k = 0;
     if (outs[0] == t0) {  // only the first output time may equal t0 (validated)
-      result_.t.push_back(t0);
-      result_.x.emplace_back(x0);
+      record_output(result_, options_, t0, x0);
       k = 1;
     }
     if (k == outs.size()) return;  // zero-length interval: f is never called
@@ -266,16 +265,14 @@ class Driver {
           const bool stop = detail::apply_event_actions(problem_, found, t_star, x_out_, result_);
           const bool at_output = k < outs.size() && indistinguishable(outs[k], t_star);
           if (at_output) {
-            result_.t.push_back(outs[k]);
-            result_.x.push_back(x_out_);
+            record_output(result_, options_, outs[k], x_out_);
             ++k;
             attempts = 0;
             events_in_interval = 0;
           }
           if (stop) {
             if (!at_output) {
-              result_.t.push_back(t_star);
-              result_.x.push_back(x_out_);
+              record_output(result_, options_, t_star, x_out_);
             }
             return;
           }
@@ -406,8 +403,7 @@ class Driver {
 
   void emit(double t, const State& z) {
     sys_.to_x(data_of(z), x_out_);
-    result_.t.push_back(t);
-    result_.x.push_back(x_out_);
+    record_output(result_, options_, t, x_out_);
   }
 
   void fail(double t, double h, std::string flag, std::string message) {

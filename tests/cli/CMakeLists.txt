@@ -54,6 +54,22 @@ aero_cli_case(lti_stepinfo_csv ARGS lti stepinfo --csv ${CMAKE_CURRENT_SOURCE_DI
 aero_cli_case(simulate_no_flap_authority ARGS simulate --set aero.model=stall -o ${out_root}/no_authority EXIT 2
   MATCH "controller.prefilter = \"auto\": the flap has no authority at the trim point: dF_L/dalpha = [-0-9.e]+ N/rad"
   OUTDIR no_authority)
+# Physical-range monitors (issue 13): a 5 N*m open-loop step on the seed (hard stops off) drives
+# the flap past 90 deg at t = 0.07 s; the run is flagged, not refused: status diverged, warnings in
+# summary.json. With --strict the same run stops there: exit 1, no output.
+aero_cli_case(simulate_range_warning ARGS simulate --set controller.type=none --set scenario.torque_step_N_m=5
+  --set scenario.t_end_s=0.5 -o ${out_root}/range_warning EXIT 0
+  MATCH "warning: nonlinear run: flap angle \\(alpha_rad\\) = 1\\.61[0-9]+ rad at t = 0\\.07 s, above the upper limit 1\\.5708 rad.*status diverged"
+  OUTDIR range_warning FILES timeseries.csv summary.json response.png)
+aero_cli_case(simulate_strict ARGS simulate --set controller.type=none --set scenario.torque_step_N_m=5 --strict
+  -o ${out_root}/strict EXIT 1
+  MATCH "--strict: the nonlinear run stopped at t = 0\\.07 s: flap angle \\(alpha_rad\\)" OUTDIR strict)
+aero_cli_case(simulate_strict_key ARGS simulate --set controller.type=none --set scenario.torque_step_N_m=5
+  --set scenario.strict=true -o ${out_root}/strict_key EXIT 1 MATCH "--strict: the nonlinear run stopped" OUTDIR strict_key)
+# A run that fails after leaving the model's range says so: the 50 N*m step spends its step budget.
+aero_cli_case(simulate_failure_range_note ARGS simulate --set controller.type=none --set scenario.torque_step_N_m=50
+  -o ${out_root}/failure_range_note EXIT 1
+  MATCH "STEP_BUDGET.*before it failed, flap angle \\(alpha_rad\\) = [0-9.]+ rad at t = 0\\.021 s" OUTDIR failure_range_note)
 # A loop whose DC gain is ~1e-10 (controller.gain 1e-12): 1/T(0) = 1e10 would be rounding noise.
 aero_cli_case(simulate_tiny_dc_gain ARGS simulate --set controller.gain=1e-12 -o ${out_root}/tiny_dc_gain EXIT 2
   MATCH "the linear loop's DC gain T\\(0\\) = [0-9.e-]+ is too small to invert.*give controller.prefilter a number"

@@ -58,6 +58,9 @@ struct ScenarioConfig {
   double torque_step_N_m{1.0};   ///< Open-loop torque step on top of τ₀ [N·m] (unit step, as the report's plant step response).
   double t_end_s{3.0};           ///< Simulated time [s] (covers the 0.6 s settling of the report's design several times).
   double output_step_s{1e-3};    ///< Output grid [s] (resolves the 7.9 Hz flap mode with ~125 points per period).
+  /// Stop a run at its first physical-range violation with an error and no output (`--strict`);
+  /// false: run on, report the violations as warnings (default: a result flagged, not refused).
+  bool strict{false};
 };
 
 struct SolverConfig {

@@ -46,6 +46,13 @@ struct LinearizationReport {
 /// versions. Holds no wall-clock times, so the same input gives a bit-identical file.
 [[nodiscard]] nlohmann::json simulation_json(const Config& config, const ScenarioResult& result);
 [[nodiscard]] std::string simulation_text(const Config& config, const ScenarioResult& result);
+/// One "warning:" line per physical-range violation of each run (empty when there are none);
+/// part of simulation_text.
+[[nodiscard]] std::string warnings_text(const ScenarioResult& result);
+/// A run's status: "diverged" when a violation left the model's validity, else "ok".
+[[nodiscard]] std::string run_status(const RunSummary& summary);
+/// The warnings of every run as summary.json's `warnings` (plant, signal, condition, first time, value, limit, ...).
+[[nodiscard]] nlohmann::json warnings_json(const ScenarioResult& result);
 
 /// StepInfo with MATLAB's field names, values through json_number (json_number.hpp): an undefined
 /// (NaN) metric is null, an unbounded one (Peak of an unstable model) the string "Inf".

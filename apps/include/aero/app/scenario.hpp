@@ -12,12 +12,14 @@
 #include "aero/core/integrator.hpp"
 #include "aero/core/linearize.hpp"
 #include "aero/core/lti.hpp"
+#include "aero/core/range_monitor.hpp"
 #include "aero/core/step_metrics.hpp"
 #include "aero/models/seed_plant.hpp"
 #include "aero/models/vehicle_system.hpp"
 
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -101,9 +103,10 @@ struct PlantRun {
 };
 
 /// Integrates a scenario problem with `integrator` and evaluates its signals. Throws
-/// IntegrationError (with t, h and the back end's flag) if the integration fails.
+/// IntegrationError (with t, h and the back end's flag) if the integration fails; with `ranges`
+/// (scenario_ranges), its message also names the first physical-range violation before the failure.
 [[nodiscard]] PlantRun simulate(const ScenarioProblem& scenario, const Integrator& integrator,
-                                const IntegratorOptions& options);
+                                const IntegratorOptions& options, const std::vector<RangeRule>& ranges = {});
 
 /// Linear-vs-nonlinear deviation of one signal over the grid.
 struct Deviation {
@@ -134,7 +137,28 @@ struct ScenarioResult {
   [[nodiscard]] const PlantRun* run(const std::string& plant) const;  ///< nullptr when not run.
 };
 
-/// Throws ConfigError, std::invalid_argument, or IntegrationError (t, h, flag) on failure.
+/// A --strict run (scenario.strict = true) stopped at its first physical-range violation.
+class RangeViolationError : public std::runtime_error {
+ public:
+  RangeViolationError(const std::string& plant, RangeWarning warning);
+  [[nodiscard]] const RangeWarning& warning() const { return warning_; }
+
+ private:
+  RangeWarning warning_;
+};
+
+/// The physical-range rules of the configured plant (models::physical_ranges).
+[[nodiscard]] std::vector<RangeRule> scenario_ranges(const Config& config);
+
+/// An IntegratorOptions::output_observer that evaluates the scenario's signals at each output
+/// sample and throws RangeViolationError at the first violation of `ranges` (--strict). The
+/// returned observer refers to `scenario`, which must outlive it.
+[[nodiscard]] std::function<void(double, VectorConstRef)> strict_observer(const ScenarioProblem& scenario,
+                                                                          const std::vector<RangeRule>& ranges);
+
+/// Throws ConfigError, std::invalid_argument, IntegrationError (t, h, flag), or with
+/// scenario.strict RangeViolationError, on failure. Without strict, the physical-range warnings
+/// are in each RunSummary.
 [[nodiscard]] ScenarioResult run_scenario(const Config& config, PlantSelection plants,
                                           const StepInfoOptions& metrics = {});
 

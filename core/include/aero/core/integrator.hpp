@@ -40,6 +40,11 @@ struct IntegratorOptions {
   /// of each output interval to land on the output time exactly. Adaptive back ends ignore it.
   double fixed_step{0.0};
   std::vector<double> output_times;  ///< Strictly increasing times [s], the first ≥ t0; the last is the end time.
+  /// Called by every back end with each output sample (t, x) as it is recorded (record_output),
+  /// on the integrating thread; empty = none. It may throw to stop the run at that sample (the
+  /// exception leaves integrate() unchanged): the driver's --strict range monitors do. It must not
+  /// change anything the integration reads, so a run observed is the run unobserved.
+  std::function<void(double t, VectorConstRef x)> output_observer;
 };
 
 /// Counters a back end reports; a counter the back end does not have stays 0.
@@ -114,6 +119,10 @@ struct IntegratorResult {
   /// One line: solver, status, steps, evaluations, failures, wall time.
   [[nodiscard]] std::string brief_report() const;
 };
+
+/// Appends the output sample (t, x) to `result` and shows it to options.output_observer: what
+/// every back end does at each output time (and at a stopping event).
+void record_output(IntegratorResult& result, const IntegratorOptions& options, double t, VectorConstRef x);
 
 /// What a back end can do, in one record: the driver, the study, the benchmarks and the tests ask
 /// this (Integrator::capabilities(), IntegratorEntry::capabilities) instead of comparing names or

@@ -20,6 +20,7 @@
 
 #include "aero/core/lti_problem.hpp"
 #include "aero/core/plant.hpp"
+#include "aero/core/range_monitor.hpp"
 #include "aero/models/vehicle_plant.hpp"
 
 #include <memory>
@@ -109,6 +110,18 @@ class VehiclePlant final : public Plant {
 /// the report's published trim apply).
 [[nodiscard]] bool is_seed_equivalent(const VehiclePlantParameters& p);
 
+/// Where the vehicle model is valid, as rules for the physical-range monitors (core/range_monitor.hpp):
+///   alpha ∈ [α_min, α_max] when the hard stops are off (the flap would pass through the body or
+///     the deck; with the stops on, the contact law keeps it there) — diverges;
+///   normal_force ≥ 0 on the rigid tyre (a wheel fixed to the road would pull the car down; the
+///     deflecting tyre models lift-off itself) — diverges;
+///   speed ≥ 0 — diverges;
+///   |motor_current| ≤ I_max and |motor_voltage| ≤ V_sup (the drive's limits: the current loop
+///     clamps its reference and the supply clamps the voltage, but the current itself can overshoot)
+///     — warnings: the model stays valid, the real drive would trip.
+/// Rules for signals a configuration does not have are dropped by the monitor.
+[[nodiscard]] std::vector<RangeRule> physical_ranges(const VehiclePlantParameters& p, const HardStopParameters& stops);
+
 /// Figures of one run, from its signals on the output grid.
 struct RunSummary {
   double min_normal_force_N{0.0};
@@ -117,9 +130,13 @@ struct RunSummary {
   double min_alpha_rad{0.0};
   double peak_abs_current_A{0.0};     ///< 0 for the ideal motor (no motor_current signal).
   double electrical_energy_J{0.0};    ///< ∫ P dt of electrical_power (ideal motor: ∫ τ·α' dt, the mechanical work).
+  std::vector<RangeWarning> warnings; ///< The physical-range monitors' findings on the grid, in time order of discovery.
+  bool diverged{false};               ///< A warning that leaves the model's validity (status "diverged").
 };
-/// `values[i]` is signals[i] on the grid `t_s`. Throws std::invalid_argument when a needed signal is absent.
+/// `values[i]` is signals[i] on the grid `t_s`; `ranges` as physical_ranges gives them. Throws
+/// std::invalid_argument when a needed signal is absent.
 [[nodiscard]] RunSummary summarize_run(const std::vector<double>& t_s, const std::vector<SignalInfo>& signals,
-                                       const std::vector<std::vector<double>>& values);
+                                       const std::vector<std::vector<double>>& values,
+                                       const std::vector<RangeRule>& ranges);
 
 }  // namespace aero::models
