@@ -188,7 +188,8 @@ WorkPrecisionStudy run_work_precision(const Config& config, const std::vector<do
   for (const ScenarioProblem& sp : problems) {
     WorkPrecisionPlant plant;
     plant.plant = sp.plant;
-    const IntegratorOptions base = integrator_options(config.solver, sp.output_times, sp.problem.state_names);
+    IntegratorOptions base = integrator_options(config.solver, sp.output_times, sp.problem.state_names);
+    bound_run(base, config.solver, sp.problem, sp.t0, sp.x0);  // every run of the study fails in bounded time
     const Reference ref = make_reference(sp, base);
     plant.reference = ref.label;
     plant.reference_exact = ref.exact;
@@ -212,6 +213,7 @@ WorkPrecisionStudy run_work_precision(const Config& config, const std::vector<do
         if (takes_fixed_step(entry.capabilities)) {
           options.fixed_step = fixed_step_for_tolerance(tol, plant.spectral_radius_per_s);
           point.fixed_step_s = options.fixed_step;
+          bound_run(options, config.solver, sp.problem, sp.t0, sp.x0);  // the budget counts the fixed steps
         }
         try {
           const PlantRun run = simulate(sp, *integrator, options);
@@ -450,7 +452,8 @@ CrossCheck cross_check(const Config& config, PlantSelection plants) {
   for (const ScenarioProblem& sp : problems) {
     CrossCheckPlant plant;
     plant.plant = sp.plant;
-    const IntegratorOptions base = integrator_options(config.solver, sp.output_times, sp.problem.state_names);
+    IntegratorOptions base = integrator_options(config.solver, sp.output_times, sp.problem.state_names);
+    bound_run(base, config.solver, sp.problem, sp.t0, sp.x0);  // every run of the study fails in bounded time
     const Reference ref = make_reference(sp, base);
     plant.reference = ref.label;
     const double rho = spectral_radius(sp.problem, sp.t0, sp.x0);
@@ -468,6 +471,7 @@ CrossCheck cross_check(const Config& config, PlantSelection plants) {
       IntegratorOptions options = base;
       if (takes_fixed_step(entry.capabilities) && options.fixed_step == 0.0) {
         options.fixed_step = fixed_step_for_tolerance(std::min(options.rtol, 0.5), rho);
+        bound_run(options, config.solver, sp.problem, sp.t0, sp.x0);  // the budget counts the fixed steps
       }
       run.fixed_step_s = entry.capabilities.adaptive ? 0.0 : options.fixed_step;
       try {

@@ -437,6 +437,7 @@ class ExplicitAdapter {
     return true;
   }
   [[nodiscard]] const State& z_new() const { return p_.z_new; }
+  [[nodiscard]] const State& z() const { return p_.z; }
   void state_at(double t, State& out) {
     if constexpr (kDense) {
       method_.interpolate(p_, t, out);

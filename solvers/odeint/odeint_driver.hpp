@@ -19,6 +19,7 @@
 //                                                  dt_next: the stepper's proposal for the next step.
 //                                                  May throw NonFiniteValue (then it was rejected).
 //   const State& z_new() const;                    after an accepted attempt
+//   const State& z() const;                        the current state (after start or advance)
 //   void state_at(double t, State& out);           after an accepted attempt, t in (t_old, t_new]:
 //                                                  the interpolant (dense) or a re-step of size
 //                                                  t − t_old from the step's start (not dense)
@@ -183,11 +184,11 @@ class Driver {
       const double t_floor = 16.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t_), std::abs(target));
       if (!lands && !(dt_try > t_floor)) {
         if (non_finite_last) {
-          fail(t_, dt_try, "NONFINITE_STATE",
+          fail_at(t_, dt_try, "NONFINITE_STATE",
                fmt::format("step size fell to {:.3g} s at t = {:.17g} s while rejecting non-finite values; last: {}",
                            dt_try, t_, non_finite_what));
         } else {
-          fail(t_, dt_try, "ODEINT_STEP_UNDERFLOW",
+          fail_at(t_, dt_try, "ODEINT_STEP_UNDERFLOW",
                fmt::format("step size {:.3g} s can no longer advance t = {:.17g} s (below 16·ε·|t|); the error "
                            "test keeps failing there",
                            dt_try, t_));
@@ -195,13 +196,13 @@ class Driver {
         return;
       }
       if (stepper_.adaptive() && !lands && options_.min_step > 0.0 && dt_try < options_.min_step) {
-        fail(t_, dt_try, "ODEINT_STEP_FLOOR",
+        fail_at(t_, dt_try, "ODEINT_STEP_FLOOR",
              fmt::format("the step size fell to {:.3g} s at t = {:.17g} s, below the floor min_step = {:.3g} s{}", dt_try,
                          t_, options_.min_step, non_finite_last ? "; last rejected: " + non_finite_what : std::string()));
         return;
       }
       if (options_.max_total_steps > 0 && total_attempts >= options_.max_total_steps) {
-        fail(t_, dt_try, "STEP_BUDGET",
+        fail_at(t_, dt_try, "STEP_BUDGET",
              fmt::format("the run's step budget max_total_steps = {} (accepted and rejected) is spent before the "
                          "output time {:.17g} s",
                          options_.max_total_steps, outs[k]));
@@ -209,7 +210,7 @@ class Driver {
       }
       ++total_attempts;
       if (attempts >= options_.max_steps) {
-        fail(t_, dt_try, "ODEINT_STEP_LIMIT",
+        fail_at(t_, dt_try, "ODEINT_STEP_LIMIT",
              fmt::format("max_steps = {} steps (accepted and rejected) taken without reaching the output time "
                          "{:.17g} s",
                          options_.max_steps, outs[k]));
@@ -226,7 +227,7 @@ class Driver {
         non_finite_last = true;
         non_finite_what = e.what;
         if (!stepper_.adaptive()) {
-          fail(t_, dt_try, "NONFINITE_STATE", fmt::format("{} (fixed step {:.3g} s cannot be reduced)", e.what, dt_try));
+          fail_at(t_, dt_try, "NONFINITE_STATE", fmt::format("{} (fixed step {:.3g} s cannot be reduced)", e.what, dt_try));
           return;
         }
         dt_next = 0.25 * dt_try;
@@ -277,7 +278,7 @@ class Driver {
             return;
           }
           if (++events_in_interval > options_.max_steps) {
-            fail(t_star, dt_try, "TOO_MANY_EVENTS",
+            fail_at(t_star, dt_try, "TOO_MANY_EVENTS",
                  fmt::format("more than max_steps = {} events within one output interval before t = {:.17g} s; the "
                              "event actions do not let the state leave the switching surface",
                              options_.max_steps, k < outs.size() ? outs[k] : t_end));
@@ -404,6 +405,13 @@ class Driver {
   void emit(double t, const State& z) {
     sys_.to_x(data_of(z), x_out_);
     record_output(result_, options_, t, x_out_);
+  }
+
+  /// fail() with the state where the run stopped (the stepper's current state), for the report.
+  void fail_at(double t, double h, std::string flag, std::string message) {
+    fail(t, h, std::move(flag), std::move(message));
+    result_.failure.x.resize(sys_.size());
+    sys_.to_x(data_of(stepper_.z()), result_.failure.x);
   }
 
   void fail(double t, double h, std::string flag, std::string message) {

@@ -271,6 +271,7 @@ class Rosenbrock4Adapter {
     return true;
   }
   [[nodiscard]] const State& z_new() const { return z_new_; }
+  [[nodiscard]] const State& z() const { return z_; }
   void state_at(double t, State& out) {
     if (out.size() != n_) out.resize(n_);
     controller_.stepper().calc_state(t, out, z_, t_, z_new_, t_new_);
