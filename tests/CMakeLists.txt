@@ -39,6 +39,22 @@ aero_add_test_exe(test_allocations test_allocations.cpp)
 target_link_libraries(test_allocations PRIVATE aero::app)
 target_compile_definitions(test_allocations PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Issue 13: the driver on a few hundred generated bad inputs (fixed seed), each within a time bound
+# (fewer cases and a looser bound in the sanitizer build, which runs the driver ~10x slower).
+aero_add_test_exe(test_bad_input test_bad_input.cpp)
+target_link_libraries(test_bad_input PRIVATE aero::app fmt::fmt nlohmann_json::nlohmann_json)
+if(AERO_SANITIZE)
+  set(bad_input_cases 40)
+  set(bad_input_limit_s 90)
+else()
+  set(bad_input_cases 300)
+  set(bad_input_limit_s 10)
+endif()
+target_compile_definitions(test_bad_input PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AERO_DRIVER="$<TARGET_FILE:activeaero>" AERO_BAD_INPUT_CASES=${bad_input_cases}
+  AERO_BAD_INPUT_LIMIT_S=${bad_input_limit_s})
+add_dependencies(test_bad_input activeaero)
+
 # The driver, run as a user runs it: exit code, message, and no files left behind on error.
 add_subdirectory(cli)
 aero_add_test_exe(test_vehicle test_vehicle_plant.cpp)
