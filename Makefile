@@ -2,6 +2,7 @@
 #   make run   install missing packages, build the release preset, run the default scenario
 #   make test  install missing packages, build, run the whole suite, then again under ASan+UBSan
 #   make fuzz  install clang-14 + libFuzzer, build tests/fuzz (ASan+UBSan), run each harness FUZZ_SECONDS
+#   make cluster-test  install Slurm + MUNGE, start a private one-node Slurm, run docs/cluster.md's recipes
 #   make docs  regenerate the parameter tables of README.md and docs/high_fidelity.md from the descriptors
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 OUT  ?= out
@@ -10,6 +11,7 @@ FUZZ_SEED ?= 1
 FUZZ_HARNESSES = config coefficients csv
 
 .PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean
+.PHONY: cluster-deps cluster-test
 
 deps:
 	@bash scripts/install-deps.sh
@@ -58,6 +60,16 @@ fuzz: build-fuzz
 	    > build-fuzz/fuzz_$$h.log 2>&1 || { tail -n 60 build-fuzz/fuzz_$$h.log; exit 1; }; \
 	  grep -E '^#[0-9]+[[:space:]]+DONE' build-fuzz/fuzz_$$h.log; \
 	done
+
+cluster-deps:
+	@bash scripts/install-cluster-deps.sh
+
+# docs/cluster.md for real: a private single-node Slurm on localhost (scripts/slurm/local-cluster.sh,
+# state in build/slurm-local), a 3-shard study submitted with scripts/slurm/submit-study.sh, its
+# merged output compared byte for byte with an unsharded run, then the GNU parallel recipe; the
+# daemons are stopped on every exit path.
+cluster-test: build cluster-deps
+	@bash scripts/slurm/cluster-test.sh
 
 bench: build
 	@./build/bin/activeaero-bench

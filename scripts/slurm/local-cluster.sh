@@ -17,7 +17,7 @@ set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 dir=${AERO_SLURM_DIR:-$repo/build/slurm-local}
 start_timeout_s=${AERO_SLURM_START_TIMEOUT_S:-30}
-daemons=(slurmd slurmctld munged)   # stop order: the node, the controller, then authentication
+daemons=(slurmd slurmctld munged)
 
 say() { echo "local-cluster: $*"; }
 die() { echo "local-cluster: $*" >&2; exit 1; }
@@ -118,8 +118,8 @@ start_munged() {
 }
 
 wait_for_idle_node() {
-  local state="" t
-  for ((t = 0; t < start_timeout_s * 2; t++)); do
+  local state="" deadline=$((SECONDS + start_timeout_s))
+  while [ "$SECONDS" -lt "$deadline" ]; do
     state=$(SLURM_CONF="$dir/slurm.conf" sinfo -h -n localhost -o %t 2>/dev/null || true)
     case $state in idle | mix | alloc) return 0 ;; esac
     sleep 0.5
@@ -160,10 +160,34 @@ cmd_start() {
   say "use it with: source $dir/env.sh"
 }
 
-# Cancels this cluster's jobs (their processes would outlive slurmd), then stops each daemon by
-# its pid file: SIGTERM, up to 10 s to exit, then SIGKILL.
+# Sends SIGTERM to the daemons named in "$@" (by their pid files), gives them up to 10 s to exit,
+# then SIGKILLs what is left.
+stop_daemons() {
+  local d pid t pids=() names=()
+  for d in "$@"; do
+    pid=$(live_pid "$d")
+    [ -n "$pid" ] || continue
+    kill -TERM "$pid" 2>/dev/null || true
+    pids+=("$pid"); names+=("$d")
+  done
+  for ((t = 0; t < ${#pids[@]}; t++)); do
+    local waited
+    for ((waited = 0; waited < 100; waited++)); do
+      [ -d "/proc/${pids[t]}" ] || break
+      sleep 0.1
+    done
+    if [ -d "/proc/${pids[t]}" ]; then
+      say "${names[t]} (pid ${pids[t]}) ignored SIGTERM for 10 s; killing it"
+      kill -KILL "${pids[t]}" 2>/dev/null || true
+    fi
+    say "stopped ${names[t]} (pid ${pids[t]})"
+  done
+}
+
+# Cancels this cluster's jobs (their processes would outlive slurmd), stops slurmd and slurmctld,
+# then munged, which they need to authenticate until they are gone.
 cmd_stop() {
-  local d pid t jobs
+  local t jobs
   if [ -n "$(live_pid slurmctld)" ]; then
     jobs=$(SLURM_CONF="$dir/slurm.conf" squeue -h -o %A 2>/dev/null | sort -u | tr '\n' ' ' || true)
     if [ -n "${jobs// /}" ]; then
@@ -176,20 +200,8 @@ cmd_stop() {
       done
     fi
   fi
-  for d in "${daemons[@]}"; do
-    pid=$(live_pid "$d")
-    [ -n "$pid" ] || continue
-    kill -TERM "$pid" 2>/dev/null || true
-    for ((t = 0; t < 20; t++)); do
-      [ -d "/proc/$pid" ] || break
-      sleep 0.5
-    done
-    if [ -d "/proc/$pid" ]; then
-      say "$d (pid $pid) ignored SIGTERM for 10 s; killing it"
-      kill -KILL "$pid" 2>/dev/null || true
-    fi
-    say "stopped $d (pid $pid)"
-  done
+  stop_daemons slurmd slurmctld
+  stop_daemons munged
 }
 
 cmd_status() {
