@@ -57,8 +57,9 @@ show_logs() {
   return 0
 }
 
-"$bin" study linearization --help >/dev/null 2>&1 && "$bin" study merge --help >/dev/null 2>&1 ||
+if ! { "$bin" study linearization --help && "$bin" study merge --help; } >/dev/null 2>&1; then
   fail "$bin has no 'study linearization' and 'study merge' (issue 9); build the release preset first"
+fi
 rm -rf "$work"
 mkdir -p "$work"
 
@@ -72,7 +73,7 @@ source "$AERO_SLURM_DIR/env.sh"
 
 eval "$(bash "$repo/scripts/slurm/submit-study.sh" -n "$shards" -o "$work/slurm" -b "$bin" \
   --sbatch=--time=10 -- "${study_args[@]}")"
-[ -n "${ARRAY_JOB_ID:-}" ] && [ -n "${MERGE_JOB_ID:-}" ] || fail "submit-study.sh printed no job ids"
+[[ -n ${ARRAY_JOB_ID:-} && -n ${MERGE_JOB_ID:-} ]] || fail "submit-study.sh printed no job ids"
 
 say "unsharded reference run"
 timeout "$wait_timeout_s" "$bin" study linearization "${study_args[@]}" -o "$work/unsharded" \

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # A private single-node Slurm on localhost, for `make cluster-test` and for trying docs/cluster.md
-# on one machine. Everything it runs or writes lives in one state directory (default
-# build/slurm-local, or $AERO_SLURM_DIR): a fresh MUNGE key and munged on a private socket, a
-# generated slurm.conf, slurmctld and slurmd with their state, spool, logs and pid files. No system
-# file is changed and no system service is used; `stop` ends exactly the daemons `start` started
-# (by their pid files). Needs root (slurmd runs jobs as the submitting user) and
-# scripts/install-cluster-deps.sh.
+# on one machine. What it writes lives in one state directory (default build/slurm-local, or
+# $AERO_SLURM_DIR): a fresh MUNGE key, a generated slurm.conf, the state, spool, logs and pid files
+# of slurmctld and slurmd; only munged's socket and pid file go to a fresh /tmp/activeaero-munge.*
+# (see munge_run), removed again by `stop`. No system file is changed and no system service is
+# used; `stop` ends exactly the daemons `start` started (by their pid files). Needs root (slurmd
+# runs jobs as the submitting user) and scripts/install-cluster-deps.sh.
 #
 #   scripts/slurm/local-cluster.sh start    start munged, slurmctld, slurmd; wait for the node to be idle
 #   scripts/slurm/local-cluster.sh stop     cancel this cluster's jobs, stop the three daemons
@@ -22,9 +22,22 @@ daemons=(slurmd slurmctld munged)
 say() { echo "local-cluster: $*"; }
 die() { echo "local-cluster: $*" >&2; exit 1; }
 
+# munged's socket, pid and seed files: a directory of its own under /tmp, since munged refuses a
+# socket that not every user can reach (every directory above it world-traversable, which a build
+# tree under /root is not) and sun_path holds only 108 bytes. Its name is kept in $dir/munge-run.
+munge_run() { cat "$dir/munge-run" 2>/dev/null || true; }
+
+remove_munge_run() {
+  local run
+  run=$(munge_run)
+  if [[ $run == /tmp/activeaero-munge.* && -z $(live_pid munged) ]]; then
+    rm -rf "$run" "$dir/munge-run"
+  fi
+}
+
 pid_file() {
   case $1 in
-    munged) echo "$dir/munge/munged.pid" ;;
+    munged) echo "$(munge_run)/munged.pid" ;;
     *) echo "$dir/run/$1.pid" ;;
   esac
 }
@@ -75,7 +88,7 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket=$dir/munge/munge.socket
+AuthInfo=socket=$(munge_run)/munge.socket
 StateSaveLocation=$dir/state
 SlurmdSpoolDir=$dir/spool
 SlurmctldPidFile=$dir/run/slurmctld.pid
@@ -104,16 +117,33 @@ export SLURM_CONF=$dir/slurm.conf
 ENV
 }
 
+# slurmd 22.05 starts its cgroup plugin even with proctrack/linuxproc and task/none, so it needs a
+# cgroup file system at /sys/fs/cgroup. On a cgroup v2 host without systemd's D-Bus (a container)
+# the plugin may build its hierarchy itself (IgnoreSystemdOnFailure, cgroup.conf(5)); cgroup.conf
+# is read from slurm.conf's directory.
+write_cgroup_conf() {
+  local fs
+  fs=$(stat -fc %T /sys/fs/cgroup 2>/dev/null || true)
+  case $fs in
+    cgroup2fs) printf 'CgroupPlugin=cgroup/v2\nIgnoreSystemdOnFailure=yes\n' >"$dir/cgroup.conf" ;;
+    tmpfs | cgroupfs) rm -f "$dir/cgroup.conf" ;;   # cgroup v1 hierarchies: slurmd's autodetect
+    *) die "slurmd needs a cgroup file system at /sys/fs/cgroup and none is mounted (${fs:-no /sys/fs/cgroup})" ;;
+  esac
+}
+
 start_munged() {
-  mkdir -p "$dir/munge" "$dir/munge-key"
-  chmod 755 "$dir/munge"       # munged requires a socket directory everyone may traverse
+  local run
+  run=$(mktemp -d /tmp/activeaero-munge.XXXXXX)
+  chmod 755 "$run"
+  echo "$run" >"$dir/munge-run"
+  mkdir -p "$dir/munge-key"
   chmod 700 "$dir/munge-key"
   rm -f "$dir/munge-key/munge.key"
   head -c 1024 /dev/urandom >"$dir/munge-key/munge.key"
   chmod 400 "$dir/munge-key/munge.key"
-  munged --key-file="$dir/munge-key/munge.key" --socket="$dir/munge/munge.socket" \
-    --pid-file="$dir/munge/munged.pid" --log-file="$dir/log/munged.log" \
-    --seed-file="$dir/munge/munged.seed" ||
+  munged --key-file="$dir/munge-key/munge.key" --socket="$run/munge.socket" \
+    --pid-file="$run/munged.pid" --seed-file="$run/munged.seed" --log-file="$dir/log/munged.log" \
+    --origin=127.0.0.1 ||
     { tail -n 5 "$dir/log/munged.log" >&2 2>/dev/null; return 1; }
 }
 
@@ -138,15 +168,14 @@ cmd_start() {
   for d in "${daemons[@]}"; do
     [ -z "$(live_pid "$d")" ] || die "$d is already running from $dir (pid $(live_pid "$d")); run '$0 stop' first"
   done
-  # munged's socket path must fit in sockaddr_un.sun_path (108 bytes).
-  [ ${#dir} -le 80 ] || die "state directory path too long for a UNIX socket: $dir (set AERO_SLURM_DIR)"
+  remove_munge_run
   rm -rf "$dir/state" "$dir/spool" "$dir/log" "$dir/run"
   mkdir -p "$dir/state" "$dir/spool" "$dir/log" "$dir/run"
+  write_cgroup_conf
+  start_munged || { cmd_stop; die "munged failed to start (log: $dir/log/munged.log)"; }
   local ctld_port
   ctld_port=$(free_port_pair)
   write_slurm_conf "$ctld_port" "$(node_hardware)"
-
-  start_munged || { cmd_stop; die "munged failed to start (log: $dir/log/munged.log)"; }
   slurmctld -f "$dir/slurm.conf" ||
     { cmd_stop; die "slurmctld failed to start (log: $dir/log/slurmctld.log)"; }
   slurmd -f "$dir/slurm.conf" -N localhost ||
@@ -202,6 +231,7 @@ cmd_stop() {
   fi
   stop_daemons slurmd slurmctld
   stop_daemons munged
+  remove_munge_run
 }
 
 cmd_status() {

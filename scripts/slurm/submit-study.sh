@@ -55,7 +55,7 @@ if [ -z "$bin" ]; then
   bin=$repo/build/bin/activeaero
   [ -x "$bin" ] || bin=$(command -v activeaero || true)
 fi
-[ -n "$bin" ] && [ -x "$bin" ] || die "no activeaero executable (build it, or pass -b PATH / set AERO_BIN)"
+[[ -n $bin && -x $bin ]] || die "no activeaero executable (build it, or pass -b PATH / set AERO_BIN)"
 command -v sbatch >/dev/null || die "sbatch not found (is this a Slurm submit host?)"
 
 bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
