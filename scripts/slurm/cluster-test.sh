@@ -57,7 +57,10 @@ show_logs() {
   return 0
 }
 
-if ! { "$bin" study linearization --help && "$bin" study merge --help; } >/dev/null 2>&1; then
+# (`study linearization --help` alone would not tell: CLI11 prints `study`'s help for an unknown
+# subcommand and exits 0.)
+study_help=$("$bin" study --help 2>&1 || true)
+if ! grep -qE '^ +linearization ' <<<"$study_help" || ! grep -qE '^ +merge ' <<<"$study_help"; then
   fail "$bin has no 'study linearization' and 'study merge' (issue 9); build the release preset first"
 fi
 rm -rf "$work"
