@@ -2,7 +2,7 @@
 # A private single-node Slurm on localhost, for `make cluster-test` and for trying docs/cluster.md
 # on one machine. What it writes lives in one state directory (default build/slurm-local, or
 # $AERO_SLURM_DIR): a fresh MUNGE key, a generated slurm.conf, the state, spool, logs and pid files
-# of slurmctld and slurmd; only munged's socket and pid file go to a fresh /tmp/activeaero-munge.*
+# of slurmctld and slurmd; only munged's socket, pid and seed files go to a fresh /tmp/activeaero-munge.*
 # (see munge_run), removed again by `stop`. No system file is changed and no system service is
 # used; `stop` ends exactly the daemons `start` started (by their pid files). Needs root (slurmd
 # runs jobs as the submitting user) and scripts/install-cluster-deps.sh.
@@ -143,8 +143,7 @@ start_munged() {
   chmod 400 "$dir/munge-key/munge.key"
   munged --key-file="$dir/munge-key/munge.key" --socket="$run/munge.socket" \
     --pid-file="$run/munged.pid" --seed-file="$run/munged.seed" --log-file="$dir/log/munged.log" \
-    --origin=127.0.0.1 ||
-    { tail -n 5 "$dir/log/munged.log" >&2 2>/dev/null; return 1; }
+    --origin=127.0.0.1
 }
 
 wait_for_idle_node() {
@@ -156,6 +155,13 @@ wait_for_idle_node() {
   done
   echo "local-cluster: node state after ${start_timeout_s} s: '${state:-no answer from slurmctld}'" >&2
   return 1
+}
+
+# Daemon $1 did not start: show the end of its log, stop what did start, fail.
+failed_to_start() {
+  tail -n 10 "$dir/log/$1.log" >&2 2>/dev/null || true
+  cmd_stop
+  die "$1 failed to start (log: $dir/log/$1.log)"
 }
 
 cmd_start() {
@@ -172,14 +178,12 @@ cmd_start() {
   rm -rf "$dir/state" "$dir/spool" "$dir/log" "$dir/run"
   mkdir -p "$dir/state" "$dir/spool" "$dir/log" "$dir/run"
   write_cgroup_conf
-  start_munged || { cmd_stop; die "munged failed to start (log: $dir/log/munged.log)"; }
+  start_munged || failed_to_start munged
   local ctld_port
   ctld_port=$(free_port_pair)
   write_slurm_conf "$ctld_port" "$(node_hardware)"
-  slurmctld -f "$dir/slurm.conf" ||
-    { cmd_stop; die "slurmctld failed to start (log: $dir/log/slurmctld.log)"; }
-  slurmd -f "$dir/slurm.conf" -N localhost ||
-    { cmd_stop; die "slurmd failed to start (log: $dir/log/slurmd.log)"; }
+  slurmctld -f "$dir/slurm.conf" || failed_to_start slurmctld
+  slurmd -f "$dir/slurm.conf" -N localhost || failed_to_start slurmd
   if ! wait_for_idle_node; then
     tail -n 15 "$dir/log/slurmctld.log" "$dir/log/slurmd.log" >&2 2>/dev/null || true
     cmd_stop
