@@ -3,6 +3,8 @@
 add_library(aero_core
   src/integrator.cpp
   src/lti.cpp
+  src/frequency_response.cpp
+  src/root_locus.cpp
   src/linearize.cpp
   src/trim.cpp
   src/step_metrics.cpp
