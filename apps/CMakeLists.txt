@@ -12,6 +12,9 @@ add_library(aero_app
   src/interrupt.cpp
   src/study.cpp
   src/parameter_docs.cpp
+  src/lti_analysis.cpp
+  src/lti_plots.cpp
+  src/analyze.cpp
 )
 add_library(aero::app ALIAS aero_app)
 target_include_directories(aero_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,5 +1,7 @@
 #include "aero/app/cli.hpp"
 
+#include "aero/app/analyze.hpp"
+#include "aero/app/lti_analysis.hpp"
 #include "aero/app/config.hpp"
 #include "aero/app/interrupt.hpp"
 #include "aero/app/json_number.hpp"
@@ -236,6 +238,8 @@ struct Cli {
   int repeats = 3;
   std::string study_dir = "out/study";
   LtiInput lti_input;
+  LtiAnalysisCommands lti_analysis;  // lti margin, bode, nyquist, rlocus
+  AnalyzeCommand analyze;
   CLI::App* show_cmd = nullptr;
   CLI::App* update_docs_cmd = nullptr;
   CLI::App* trim_cmd = nullptr;
@@ -328,6 +332,7 @@ void add_lti_commands(CLI::App& app, Cli& c) {
   c.lsiminfo_cmd->add_option("--settling-threshold", c.settling_threshold, "settling band fraction")
       ->capture_default_str();
   c.lsiminfo_cmd->add_flag("--json", c.json, "print JSON with MATLAB's field names (NaN as null, Inf as \"Inf\")");
+  c.lti_analysis.add_to(*lti_cmd);
 }
 
 /// CLI11 would only say "A subcommand is required" for a misspelt one; name it instead.
@@ -415,6 +420,8 @@ int dispatch(const Cli& c) {
   if (*c.stepinfo_cmd) return run_lti_stepinfo(c.lti_input, metric_options(c.rise_limits, c.settling_threshold), c.json);
   if (*c.update_docs_cmd) return update_docs(c.doc_files);
   if (*c.lsiminfo_cmd) return run_lti_lsiminfo(c.lti_input, c.settling_threshold, c.json);
+  if (c.lti_analysis.selected()) return c.lti_analysis.run();
+  if (c.analyze.selected()) return c.analyze.run();
   const Config config = c.common.load();
   if (*c.show_cmd) {
     std::cout << (c.markdown ? doc_table_markdown("config-keys") : to_toml(config));
@@ -444,6 +451,7 @@ int run_cli(int argc, char** argv) {
   add_model_commands(app, cli);
   add_study_commands(app, cli);
   add_lti_commands(app, cli);
+  cli.analyze.add_to(app);
   if (const std::optional<int> done = parse(app, argc, argv)) return *done;
   // The long-running commands stop cleanly on SIGINT/SIGTERM; the others keep the default action.
   if (*cli.sim_cmd || *cli.study_solvers_cmd) install_interrupt_handlers();

@@ -154,11 +154,14 @@ double wrap_phase_margin(double phase_deg) {
   return pm;
 }
 
-/// Continuous angle of (jω − r): no jump in ω unless r lies on the imaginary axis.
+/// Continuous angle of (jω − r): no jump in ω unless r lies on the imaginary axis. A real part
+/// within 1e-12 relative of zero is taken as zero (round-off of an undamped pole), so such a root
+/// turns the phase by 180° as the limit of a lightly damped one does. Right-half-plane roots with
+/// Im r > 0 are shifted by −2π so that a conjugate pair contributes 0 at ω = 0, as a stable pair does.
 double continuous_angle(double omega, const Complex& r) {
-  const double a = r.real();
+  const double a = std::abs(r.real()) <= 1e-12 * std::abs(r) ? 0.0 : r.real();
   const double y = omega - r.imag();
-  if (a > 0.0) return kPi - std::atan2(y, a);  // jω − r = −(a − jy)
+  if (a > 0.0) return kPi - std::atan2(y, a) - (r.imag() > 0.0 ? 2.0 * kPi : 0.0);  // jω − r = −(a − jy)
   return std::atan2(y, -a);
 }
 
@@ -222,7 +225,8 @@ std::vector<double> frequency_grid(const TransferFunction& g, int points_per_dec
     const double half_width = std::max(zeta, 1e-6) * m.natural_frequency_rad_per_s;
     for (int k = -40; k <= 40; ++k) w.push_back(std::abs(m.pole.imag()) + 0.1 * k * half_width);
   }
-  w.erase(std::remove_if(w.begin(), w.end(), [&](double x) { return !(x >= w.front() && x <= w.back()); }), w.end());
+  const double w_lo = std::pow(10.0, d_lo), w_hi = std::pow(10.0, d_hi);
+  w.erase(std::remove_if(w.begin(), w.end(), [&](double x) { return !(x >= w_lo && x <= w_hi); }), w.end());
   return unique_sorted(w);
 }
 
