@@ -227,7 +227,6 @@ std::string locus_script(const RootLocus& locus, const std::vector<AxisCrossing>
   if (!marked.empty()) {
     data += points("$at", marked);
     plots += ", $at using 1:2 with points pt 7 ps 1.6 lc rgb '#1e8449' title 'closed-loop poles at " + gain_name + "'";
-    // A second look near the imaginary axis, where stability is decided.
   }
   return data + fmt::format("set terminal pngcairo size 1100,850 font 'Sans,10'\nset output '{}'\n"
                             "set title \"{}\"\nset grid\nset key outside bottom center horizontal\n"
