@@ -151,3 +151,39 @@ aero_interrupt_case(interrupt_simulate_sigterm TERM simulate --solver odeint-dop
   --set scenario.output_step_s=0.01)
 aero_interrupt_case(interrupt_study_sigterm TERM study solvers --tolerances 1e-4,1e-6 --repeats 1
   --set scenario.t_end_s=3600 --set scenario.output_step_s=0.01)
+
+# lti margin/bode/nyquist/rlocus and analyze (issue 10). MATLAB's allmargin example
+# (mathworks.com/help/control/ref/dynamicsystem.allmargin.html): GM 3.6 at 3.1623, PM 29.1104 at
+# 1.7844, DM 0.2847; K/(s(s+1)(s+2)) is stable for 0 < K < 6 (Routh).
+aero_cli_case(lti_margin ARGS lti margin --num 25 --den "1 10 10 10" EXIT 0
+  MATCH "GainMargin  \\[-\\]     : 3\\.6\n.*PhaseMargin \\[deg\\]   : 29\\.110.*DelayMargin \\[s\\]     : 0\\.2847")
+aero_cli_case(lti_margin_json ARGS lti margin --num 25 --den "1 10 10 10" --json EXIT 0
+  MATCH "\"allmargin\".*\"GainMargin\": \\[\n +3\\.6.*\"margin\".*\"PhaseMargin\": 29\\.110")
+aero_cli_case(lti_margin_none ARGS lti margin --num 1 --den "1 1" --json EXIT 0 MATCH "\"GainMargin\": \"Inf\"")
+aero_cli_case(lti_bode ARGS lti bode --num 1 --den "1 3 2 0" -o ${out_root}/lti_bode EXIT 0 MATCH "GMFrequency \\[rad/s\\] : 1\\.41421"
+  OUTDIR lti_bode FILES bode.csv bode.png HEADER "^omega_rad_per_s,magnitude_dB,phase_deg$")
+aero_cli_case(lti_nyquist ARGS lti nyquist --num 10 --den "1 3 2 0" -o ${out_root}/lti_nyquist EXIT 0
+  MATCH "N = 2 clockwise encirclements of -1, P = 0 open-loop RHP poles, Z = N \\+ P = 2"
+  OUTDIR lti_nyquist FILES nyquist.csv nyquist.png HEADER "^omega_rad_per_s,re,im$")
+aero_cli_case(lti_rlocus ARGS lti rlocus --num 1 --den "1 3 2 0" --at-gain 6 -o ${out_root}/lti_rlocus EXIT 0
+  MATCH "Stable gain intervals of K within 0:inf: \\(0, 6\\).*at K = 6 \\(NOT stable\\)"
+  OUTDIR lti_rlocus FILES rlocus.csv rlocus.png HEADER "^gain,branch1_re_per_s,branch1_im_rad_per_s,")
+aero_cli_case(lti_rlocus_json ARGS lti rlocus --num 1 --den "1 3 3 1" --gain-range -inf:inf --json -o ${out_root}/lti_rlocus_json
+  EXIT 0 MATCH "\"stable_gain_intervals\": .\n +.\n +-1\\.0[0-9]*,\n +8\\.0" OUTDIR lti_rlocus_json FILES rlocus.csv rlocus.png)
+aero_cli_case(lti_rlocus_loop ARGS lti rlocus --loop -o ${out_root}/lti_rlocus_loop EXIT 0
+  MATCH "configured double-notch loop.*Stable gain intervals of controller.gain within 0:inf: \\(0, 0\\.1048"
+  OUTDIR lti_rlocus_loop FILES rlocus.csv rlocus.png)
+aero_cli_case(analyze ARGS analyze -o ${out_root}/analyze EXIT 0
+  MATCH "lies in \\(0, 0\\.104812\\): it may grow by 37\\.39x.*RiseTime: 0\\.4000"
+  OUTDIR analyze FILES analysis.json bode.csv bode.png nyquist.csv nyquist.png rlocus.csv rlocus.png)
+# Bad input: a clear message, exit 2, no output left behind.
+aero_cli_case(lti_margin_improper ARGS lti margin --num "1 2 3" --den "1 1" EXIT 2 MATCH "improper")
+aero_cli_case(lti_margin_zero_den ARGS lti margin --num 1 --den "0 0" EXIT 2 MATCH "the denominator is zero")
+aero_cli_case(lti_margin_nan ARGS lti margin --num nan --den "1 1" EXIT 2 MATCH "--num 'nan': 'nan' is not a finite number")
+aero_cli_case(lti_margin_both ARGS lti margin --num 1 --den "1 1" --loop EXIT 2 MATCH "either --num/--den or --loop")
+aero_cli_case(lti_rlocus_empty_range ARGS lti rlocus --num 1 --den "1 1" --gain-range 5:1 -o ${out_root}/lti_rlocus_empty
+  EXIT 2 MATCH "--gain-range '5:1': the range is empty" OUTDIR lti_rlocus_empty)
+aero_cli_case(lti_bode_half_grid ARGS lti bode --num 1 --den "1 1" --w-min 0.1 -o ${out_root}/lti_bode_half EXIT 2
+  MATCH "--w-min and --w-max go together" OUTDIR lti_bode_half)
+aero_cli_case(analyze_open_loop ARGS analyze --set controller.type=none -o ${out_root}/analyze_open EXIT 2
+  MATCH "controller.type = \"none\": there is no loop to analyse" OUTDIR analyze_open)

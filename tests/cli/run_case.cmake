@@ -6,7 +6,7 @@
 #   OUTDIR    output directory: removed before the run; with FILES it must then hold exactly
 #             those files, without FILES it must not exist afterwards (nothing left behind)
 #   FILES     files expected in OUTDIR, separated by '|'
-#   HEADER    regex the first line of OUTDIR/timeseries.csv must match (optional)
+#   HEADER    regex the first line of the first CSV in FILES must match (optional)
 string(REPLACE "|" ";" args "${ARGS}")
 if(OUTDIR)
   file(REMOVE_RECURSE "${OUTDIR}")
@@ -29,9 +29,12 @@ if(OUTDIR)
       message(FATAL_ERROR "${OUTDIR} holds '${present}', expected '${files}'")
     endif()
     if(HEADER)
-      file(STRINGS "${OUTDIR}/timeseries.csv" first LIMIT_COUNT 1)
+      # The header of the first CSV named in FILES (timeseries.csv for simulate).
+      list(FILTER files INCLUDE REGEX "\\.csv$")
+      list(GET files 0 csv)
+      file(STRINGS "${OUTDIR}/${csv}" first LIMIT_COUNT 1)
       if(NOT first MATCHES "${HEADER}")
-        message(FATAL_ERROR "timeseries.csv header '${first}' does not match '${HEADER}'")
+        message(FATAL_ERROR "${csv} header '${first}' does not match '${HEADER}'")
       endif()
     endif()
   elseif(EXISTS "${OUTDIR}")
