@@ -271,8 +271,10 @@ std::vector<double> real_axis_crossings(const TransferFunction& g) {
                     std::abs(nv) * std::abs(dv)};
   };
   std::vector<double> w = strip(q).empty() ? std::vector<double>{} : crossings(q, sigma, f);
-  // ω = 0 is always a root of the odd polynomial q; keep it only where G(0) is finite.
-  w.erase(std::remove_if(w.begin(), w.end(), [&](double x) { return x == 0.0 || polyval(g.den, Complex{0.0, x}) == 0.0; }),
+  // ω = 0 is always a root of the odd polynomial q (kept only where G(0) is finite); a polished root
+  // below 1e-6·σ is that root's round-off image.
+  w.erase(std::remove_if(w.begin(), w.end(),
+                         [&](double x) { return x <= 1e-6 * sigma || polyval(g.den, Complex{0.0, x}) == 0.0; }),
           w.end());
   if (g.den.back() != 0.0) w.insert(w.begin(), 0.0);
   return unique_sorted(w);
