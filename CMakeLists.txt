@@ -50,6 +50,7 @@ add_subdirectory(core)
 add_subdirectory(models)
 add_subdirectory(solvers)
 add_subdirectory(apps)
+include(cmake/ActiveAeroInstall.cmake)  # install rules, the ActiveAero CMake package
 
 if(AERO_BUILD_BENCH)
   find_package(benchmark REQUIRED)

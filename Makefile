@@ -3,13 +3,15 @@
 #   make test  install missing packages, build, run the whole suite, then again under ASan+UBSan
 #   make fuzz  install clang-14 + libFuzzer, build tests/fuzz (ASan+UBSan), run each harness FUZZ_SECONDS
 #   make docs  regenerate the parameter tables of README.md and docs/high_fidelity.md from the descriptors
+#   make install PREFIX=P  build (release) and install libraries, headers, driver, CMake package, Python module into P
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 OUT  ?= out
 FUZZ_SECONDS ?= 60
 FUZZ_SEED ?= 1
 FUZZ_HARNESSES = config coefficients csv
+PREFIX ?= /usr/local
 
-.PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean
+.PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean install
 
 deps:
 	@bash scripts/install-deps.sh
@@ -58,6 +60,9 @@ fuzz: build-fuzz
 	    > build-fuzz/fuzz_$$h.log 2>&1 || { tail -n 60 build-fuzz/fuzz_$$h.log; exit 1; }; \
 	  grep -E '^#[0-9]+[[:space:]]+DONE' build-fuzz/fuzz_$$h.log; \
 	done
+
+install: build
+	@cmake --install build --prefix $(PREFIX)
 
 bench: build
 	@./build/bin/activeaero-bench

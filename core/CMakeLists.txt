@@ -16,5 +16,5 @@ add_library(aero_core
   src/parameter.cpp
 )
 add_library(aero::core ALIAS aero_core)
-target_include_directories(aero_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(aero_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt aero::build_flags)
+target_include_directories(aero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(aero_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt $<BUILD_INTERFACE:aero::build_flags>)

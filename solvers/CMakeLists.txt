@@ -10,11 +10,11 @@ add_library(aero_solvers
   exact/exact_lti_integrator.cpp
 )
 add_library(aero::solvers ALIAS aero_solvers)
-target_include_directories(aero_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(aero_solvers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(aero_solvers
   PUBLIC aero::core
   PRIVATE Boost::headers SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared fmt::fmt aero::build_flags)
+          SUNDIALS::sunlinsoldense_shared fmt::fmt $<BUILD_INTERFACE:aero::build_flags>)
 
 # odeint's Rosenbrock stepper is hard-wired to uBLAS, and Boost 1.74's uBLAS calls
 # std::allocator<T>::construct/destroy, which C++20 removed (fixed in Boost 1.75 with

@@ -43,3 +43,6 @@ target_compile_definitions(test_allocations PRIVATE AERO_SOURCE_DIR="${PROJECT_S
 add_subdirectory(cli)
 aero_add_test_exe(test_vehicle test_vehicle_plant.cpp)
 target_link_libraries(test_vehicle PRIVATE aero::models)
+
+# The installed CMake package, built against by a consumer project (examples/cpp).
+add_subdirectory(install)
