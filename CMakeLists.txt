@@ -11,6 +11,7 @@ option(AERO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 option(AERO_WERROR "Treat warnings as errors" OFF)
 option(AERO_BUILD_BENCH "Build the Google Benchmark executable" ON)
 option(AERO_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only; implies ASan + UBSan)" OFF)
+option(AERO_BUILD_PYTHON "Build the Python module activeaero (python/; pybind11, numpy, pandas)" ON)
 
 # Dependencies: Debian packages, installed by scripts/install-deps.sh.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -50,6 +51,9 @@ add_subdirectory(core)
 add_subdirectory(models)
 add_subdirectory(solvers)
 add_subdirectory(apps)
+if(AERO_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 include(cmake/ActiveAeroInstall.cmake)  # install rules, the ActiveAero CMake package
 
 if(AERO_BUILD_BENCH)

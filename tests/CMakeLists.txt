@@ -46,3 +46,8 @@ target_link_libraries(test_vehicle PRIVATE aero::models)
 
 # The installed CMake package, built against by a consumer project (examples/cpp).
 add_subdirectory(install)
+
+# The Python module, imported and compared with the driver by pytest (tests/python).
+if(AERO_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

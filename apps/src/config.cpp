@@ -392,8 +392,9 @@ const Descriptor* find_table_entry_key(const std::string& key) {
 }
 
 /// --set KEY.NAME=x: adds or replaces one entry of a name = number table.
-void assign_table_entry(Config& config, const Descriptor& d, const std::string& name, const toml::node& node) {
-  const double x = read_named_number(d, name, node, "--set ");
+void assign_table_entry(Config& config, const Descriptor& d, const std::string& name, const toml::node& node,
+                        const std::string& where = "--set ") {
+  const double x = read_named_number(d, name, node, where);
   auto table = std::get<NamedNumbers>(d.get(config));
   const auto it = std::find_if(table.begin(), table.end(), [&](const auto& e) { return e.first == name; });
   if (it != table.end()) {
@@ -484,6 +485,82 @@ Config load_config(const std::optional<std::string>& file, const std::vector<std
   validate_consistency(config);
   return config;
 }
+
+void apply_toml(Config& config, const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    throw ConfigError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, src.begin.line, src.begin.column,
+                                  e.description()));
+  }
+  apply_table(config, root, source);
+}
+
+namespace {
+
+/// `value` as the kind `d` stores, or a ConfigError "KEY = VALUE: expected ..." (TOML's rules: a
+/// number key also takes an integer).
+ParameterValue coerce(const Descriptor& d, const ParameterValue& value) {
+  const long* integer = std::get_if<long>(&value);
+  const bool number = integer != nullptr || std::holds_alternative<double>(value);
+  const auto as_double = [&]() -> ParameterValue {
+    return integer ? static_cast<double>(*integer) : std::get<double>(value);
+  };
+  switch (d.kind) {
+    case ParameterKind::kNumber:
+      if (number) return as_double();
+      break;
+    case ParameterKind::kNumberOrAuto:
+      if (number) return as_double();
+      if (const auto* text = std::get_if<std::string>(&value); text && *text == "auto") return value;
+      break;
+    case ParameterKind::kInteger:
+      if (integer) return value;
+      break;
+    case ParameterKind::kBool:
+      if (std::holds_alternative<bool>(value)) return value;
+      break;
+    case ParameterKind::kChoice:
+      if (std::holds_alternative<std::string>(value)) return value;
+      break;
+    case ParameterKind::kNamedNumbers:
+      if (std::holds_alternative<NamedNumbers>(value)) return value;
+      break;
+  }
+  throw ConfigError(fmt::format("{} = {}: expected {}", d.key, value_text(value), kind_name(d.kind)));
+}
+
+}  // namespace
+
+void set_value(Config& config, const std::string& key, const ParameterValue& value) {
+  if (const Descriptor* d = find_key(key)) {
+    const ParameterValue v = coerce(*d, value);
+    check(*d, v, "");
+    return d->set(config, v);
+  }
+  if (const Descriptor* d = find_table_entry_key(key)) {
+    const std::string name = key.substr(d->key.size() + 1);
+    const long* integer = std::get_if<long>(&value);
+    const double* x = std::get_if<double>(&value);
+    if (integer == nullptr && x == nullptr) {
+      throw ConfigError(fmt::format("{} = {}: expected a number", key, value_text(value)));
+    }
+    return assign_table_entry(config, *d, name, toml::value<double>(integer ? static_cast<double>(*integer) : *x), "");
+  }
+  const std::string section = section_of(key);
+  const std::string keys = known_keys_in(section);
+  if (keys.empty()) throw ConfigError(fmt::format("unknown key '{}' (known sections: {})", key, known_sections()));
+  throw ConfigError(fmt::format("unknown key '{}' (known keys in [{}]: {})", key, section, keys));
+}
+
+ParameterValue get_value(const Config& config, const std::string& key) {
+  if (const Descriptor* d = find_key(key)) return d->get(config);
+  throw ConfigError(fmt::format("unknown key '{}' (known sections: {})", key, known_sections()));
+}
+
+void validate_config(const Config& config) { validate_consistency(config); }
 
 Vector resolve_atol_per_state(const SolverConfig& solver, const std::vector<std::string>& state_names) {
   Vector atol = Vector::Constant(static_cast<Eigen::Index>(state_names.size()), solver.atol);

@@ -279,18 +279,31 @@ std::string column_name(const SignalInfo& signal, const std::string& plant) {
   return signal.stem + "_" + plant + "_" + signal.unit;
 }
 
-std::string timeseries_csv(const ScenarioResult& r) {
-  std::string out = "t_s";
-  if (r.setup.closed_loop) out += ",demand_N";
-  for (const PlantRun& run : r.runs) {
-    for (const SignalInfo& sig : run.signals) out += "," + column_name(sig, run.plant);
+std::vector<std::pair<std::string, std::vector<double>>> timeseries_columns(const ScenarioResult& r) {
+  std::vector<std::pair<std::string, std::vector<double>>> columns;
+  columns.emplace_back("t_s", r.t_s);
+  if (r.setup.closed_loop) {
+    std::vector<double> demand;
+    for (const double t : r.t_s) demand.push_back(r.setup.demand_N(t));
+    columns.emplace_back("demand_N", std::move(demand));
   }
+  for (const PlantRun& run : r.runs) {
+    for (std::size_t i = 0; i < run.signals.size(); ++i) {
+      columns.emplace_back(column_name(run.signals[i], run.plant), run.values[i]);
+    }
+  }
+  return columns;
+}
+
+std::string timeseries_csv(const ScenarioResult& r) {
+  const auto columns = timeseries_columns(r);
+  std::string out;
+  for (const auto& [name, values] : columns) out += (out.empty() ? "" : ",") + name;
   out += "\n";
   for (std::size_t k = 0; k < r.t_s.size(); ++k) {
-    out += fmt::format("{}", r.t_s[k]);
-    if (r.setup.closed_loop) out += fmt::format(",{}", r.setup.demand_N(r.t_s[k]));
-    for (const PlantRun& run : r.runs) {
-      for (const auto& values : run.values) out += fmt::format(",{}", values[k]);
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (c > 0) out += ',';
+      out += fmt::format("{}", columns[c].second[k]);
     }
     out += "\n";
   }

@@ -102,6 +102,27 @@ class ConfigError : public std::runtime_error {
 /// The full configuration as TOML, one commented line per key (unit, doc and source).
 [[nodiscard]] std::string to_toml(const Config& config);
 
+/// `text`, a TOML document (as to_toml writes it), applied on top of `config` key by key, as a
+/// `-c FILE` layer is; `source` names it in messages ("SOURCE:LINE: KEY = VALUE: ..."). Throws
+/// ConfigError. The cross-key checks are validate_config's.
+void apply_toml(Config& config, const std::string& text, const std::string& source);
+
+/// Sets one key from a typed value, checked by its descriptor as `--set KEY=VALUE` is (the Python
+/// module's path): a number key takes a double or a long, an integer key a long, a flag a bool, a
+/// choice a string, controller.prefilter a number or "auto", solver.atol_per_state a NamedNumbers;
+/// `solver.atol_per_state.NAME` sets one entry. Throws ConfigError "KEY = VALUE: why" naming the
+/// allowed range or choices (or the known keys, for an unknown one). The cross-key checks are
+/// validate_config's.
+void set_value(Config& config, const std::string& key, const ParameterValue& value);
+
+/// The value of one key; throws ConfigError for an unknown key.
+[[nodiscard]] ParameterValue get_value(const Config& config, const std::string& key);
+
+/// The checks across keys that load_config makes after its last layer (stop order, trim angle
+/// inside the stops, the plant's cross-field checks, anti-windup needs a limit, output grid).
+/// Throws ConfigError.
+void validate_config(const Config& config);
+
 /// One descriptor per key, in `config show` order: the plant's (models/vehicle_parameters.hpp)
 /// then the driver's (actuator, controller, scenario, solver). Validation, `config show`, the JSON
 /// echo, config_keys() and the generated documentation tables all read these.

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace aero::app {
 
@@ -40,7 +42,11 @@ struct LinearizationReport {
 /// traction_nonlinear_N), linear inserts "_linear" before the unit.
 [[nodiscard]] std::string column_name(const SignalInfo& signal, const std::string& plant);
 
-/// Time series with a header row naming each column and its unit.
+/// The columns of timeseries.csv in order, each (name with unit, values on the output grid): t_s,
+/// in closed loop demand_N, then every signal of every run (column_name). timeseries_csv writes
+/// these; the Python module's DataFrame holds them.
+[[nodiscard]] std::vector<std::pair<std::string, std::vector<double>>> timeseries_columns(const ScenarioResult& result);
+/// Time series with a header row naming each column and its unit (shortest round-trip numbers).
 [[nodiscard]] std::string timeseries_csv(const ScenarioResult& result);
 /// Machine-readable summary: config echo, trim, per-plant statistics and step metrics, deviation,
 /// versions. Holds no wall-clock times, so the same input gives a bit-identical file.
