@@ -34,6 +34,7 @@ def test_the_interpreter_runs_while_a_simulation_does():
         activeaero.simulate(activeaero.Config(**{"scenario.t_end_s": 3.0}))
         done.set()
 
+    activeaero.simulate()  # warm: pandas imported, so the worker's Python part is short
     worker = threading.Thread(target=run)
     worker.start()
     inside.wait()
