@@ -8,7 +8,6 @@
 #include "aero/models/vehicle_plant.hpp"
 
 #include <pybind11/complex.h>
-#include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
@@ -39,7 +38,15 @@ py::object complex_array(const ComplexVector& values) {
   return out;
 }
 
-py::object matrix(const Matrix& m) { return py::cast(m, py::return_value_policy::copy); }  // a 2-D float64 array
+/// A 2-D float64 array holding a copy of `m` (row-major, as NumPy's default).
+py::object matrix(const Matrix& m) {
+  py::array_t<double> out({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
+  auto view = out.mutable_unchecked<2>();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) view(i, j) = m(i, j);
+  }
+  return out;
+}
 
 LinearizationResult make_result(const app::LinearizationReport& r) {
   const StateSpace& ss = r.linearization.system;
@@ -139,7 +146,9 @@ LsimInfo lsiminfo_of(const MetricInput& in, std::optional<double> ts_s, std::opt
 
 }  // namespace
 
-void bind_analysis(py::module_& m) {
+namespace {
+
+void bind_trim_linearize(py::module_& m) {
   m.def("trim",
         [](const py::object& config) {
           const app::Config c = config_argument(config);
@@ -193,6 +202,9 @@ void bind_analysis(py::module_& m) {
         "Trim, then A, B, C, D by central differences, G(s) = dF_f/tau~, its poles and zeros, and in closed "
         "loop the controller and T(s): `activeaero linearize --json` as a Linearization.");
 
+}
+
+void bind_metrics(py::module_& m) {
   m.def("stepinfo",
         [](const py::object& num, const py::object& den, const py::object& t, const py::object& y,
            std::optional<double> y_final, std::optional<double> y_init, std::optional<double> ts,
@@ -235,6 +247,13 @@ SteadyStateValue; an undefined metric is nan, an unbounded one inf.
         py::arg("ts") = py::none(), py::arg("settling_threshold") = 0.02,
         R"doc(MATLAB lsiminfo, as `activeaero lti lsiminfo`: a dict (TransientTime, SettlingTime, Min, MinTime,
 Max, MaxTime) of a model's impulse response, lsiminfo(num, den[, ts=]), or of data, lsiminfo(t=, y=).)doc");
+}
+
+}  // namespace
+
+void bind_analysis(py::module_& m) {
+  bind_trim_linearize(m);
+  bind_metrics(m);
 }
 
 }  // namespace aero::python

@@ -139,3 +139,20 @@ def test_seed_numbers_of_the_readme():
     assert (round(nl["RiseTime"], 3), round(nl["SettlingTime"], 3)) == (0.394, 0.592)
     assert (round(result.deviation["max_abs_N"], 2), round(result.deviation["rms_N"], 2)) == (0.44, 0.35)
     assert result.timeseries["t_s"].iloc[-1] == 3.0 and len(result.timeseries) == 3001
+
+
+def test_work_precision_is_the_cli_study(tmp_path):
+    import pandas as pd
+
+    out = tmp_path / "wp"
+    run_cli("study", "solvers", "--tolerances", "1e-6", "--repeats", "1", "--set", "scenario.t_end_s=0.2",
+            "-o", str(out))
+    frame = activeaero.work_precision(activeaero.Config(**{"scenario.t_end_s": 0.2}), tolerances=[1e-6], repeats=1)
+    reference = pd.read_csv(out / "work_precision.csv", float_precision="round_trip", keep_default_na=False,
+                            na_values=[""])
+    assert list(frame.columns) == list(reference.columns)
+    # Everything but the wall times (the only numbers a second run changes).
+    same = [c for c in frame.columns if c != "wall_time_s"]
+    assert frame[same].equals(reference[same])
+    assert set(frame.plant) == {"nonlinear", "linear"} and (frame.status == "ok").all()
+    assert frame.attrs["study"]["tolerances"] == [1e-6]
