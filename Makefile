@@ -4,13 +4,15 @@
 #   make fuzz  install clang-14 + libFuzzer, build tests/fuzz (ASan+UBSan), run each harness FUZZ_SECONDS
 #   make cluster-test  install Slurm + MUNGE, start a private one-node Slurm, run docs/cluster.md's recipes
 #   make docs  regenerate the parameter tables of README.md and docs/high_fidelity.md from the descriptors
+#   make install PREFIX=P  build (release) and install libraries, headers, driver, CMake package, Python module into P
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 OUT  ?= out
 FUZZ_SECONDS ?= 60
 FUZZ_SEED ?= 1
 FUZZ_HARNESSES = config coefficients csv
+PREFIX ?= /usr/local
 
-.PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean
+.PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean install
 .PHONY: cluster-deps cluster-test
 
 deps:
@@ -70,6 +72,9 @@ cluster-deps:
 # daemons are stopped on every exit path.
 cluster-test: build cluster-deps
 	@bash scripts/slurm/cluster-test.sh
+
+install: build
+	@cmake --install build --prefix $(PREFIX)
 
 bench: build
 	@./build/bin/activeaero-bench

@@ -61,3 +61,11 @@ add_dependencies(test_bad_input activeaero)
 add_subdirectory(cli)
 aero_add_test_exe(test_vehicle test_vehicle_plant.cpp)
 target_link_libraries(test_vehicle PRIVATE aero::models)
+
+# The installed CMake package, built against by a consumer project (examples/cpp).
+add_subdirectory(install)
+
+# The Python module, imported and compared with the driver by pytest (tests/python).
+if(AERO_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
