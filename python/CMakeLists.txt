@@ -27,6 +27,7 @@ pybind11_add_module(activeaero_python MODULE NO_EXTRAS
   config_bindings.cpp
   analysis_bindings.cpp
   simulation_bindings.cpp
+  lti_bindings.cpp
 )
 # UNITY_BUILD: the four files compile as one translation unit; pybind11, Eigen and nlohmann's
 # headers cost ~10 s of the ~13 s each file takes alone (release, gcc 12), so this saves ~35 s of

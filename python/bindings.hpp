@@ -21,6 +21,7 @@ namespace py = pybind11;
 void bind_config(py::module_& m);      ///< Config (config_bindings.cpp)
 void bind_analysis(py::module_& m);    ///< trim, linearize, stepinfo, lsiminfo (analysis_bindings.cpp)
 void bind_simulation(py::module_& m);  ///< simulate, work_precision, solvers (simulation_bindings.cpp)
+void bind_lti(py::module_& m);         ///< margin, bode, stable_gain_intervals, analyze (lti_bindings.cpp)
 
 /// The configuration a function argument names: an activeaero.Config, or None for the defaults.
 /// Copied (the caller may change its Config in another thread) and checked across keys

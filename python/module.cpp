@@ -89,4 +89,5 @@ PYBIND11_MODULE(activeaero, m) {
   aero::python::bind_config(m);
   aero::python::bind_analysis(m);
   aero::python::bind_simulation(m);
+  aero::python::bind_lti(m);
 }
