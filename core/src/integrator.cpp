@@ -49,6 +49,14 @@ std::string IntegratorResult::brief_report() const {
 
 namespace {
 
+/// Throws std::invalid_argument with the formatted message when `condition` fails. The message is
+/// formatted only then: integrate() checks every output time, and formatting thousands of messages
+/// nobody reads cost as much as the integration itself (issue 11).
+template <class... Args>
+void require(bool condition, fmt::format_string<Args...> message, Args&&... args) {
+  if (!condition) throw std::invalid_argument(fmt::format(message, std::forward<Args>(args)...));
+}
+/// For a message already composed.
 void require(bool condition, const std::string& message) {
   if (!condition) throw std::invalid_argument(message);
 }
@@ -71,59 +79,59 @@ std::string unsupported_reason(const std::string& name, const IntegratorCapabili
 IntegratorResult Integrator::integrate(const OdeProblem& problem, double t0, VectorConstRef x0,
                                        const IntegratorOptions& options) const {
   const std::string who = name();
-  require(problem.n_states > 0, fmt::format("{}: problem has n_states = {}; need at least 1", who, problem.n_states));
-  require(static_cast<bool>(problem.rhs), fmt::format("{}: problem has no right-hand side", who));
+  require(problem.n_states > 0, "{}: problem has n_states = {}; need at least 1", who, problem.n_states);
+  require(static_cast<bool>(problem.rhs), "{}: problem has no right-hand side", who);
   require(x0.size() == problem.n_states,
-          fmt::format("{}: initial state has {} entries; the problem has {} states", who, x0.size(), problem.n_states));
+          "{}: initial state has {} entries; the problem has {} states", who, x0.size(), problem.n_states);
   for (Eigen::Index i = 0; i < x0.size(); ++i) {
-    require(std::isfinite(x0[i]), fmt::format("{}: initial state x0[{}] = {} is not finite", who, i, x0[i]));
+    require(std::isfinite(x0[i]), "{}: initial state x0[{}] = {} is not finite", who, i, x0[i]);
   }
-  require(std::isfinite(t0), fmt::format("{}: start time t0 = {} is not finite", who, t0));
+  require(std::isfinite(t0), "{}: start time t0 = {} is not finite", who, t0);
   require(std::isfinite(options.rtol) && options.rtol > 0.0,
-          fmt::format("{}: rtol = {} must be a finite number > 0", who, options.rtol));
+          "{}: rtol = {} must be a finite number > 0", who, options.rtol);
   require(std::isfinite(options.atol) && options.atol > 0.0,
-          fmt::format("{}: atol = {} must be a finite number > 0", who, options.atol));
+          "{}: atol = {} must be a finite number > 0", who, options.atol);
   if (options.atol_per_state.size() != 0) {
     require(options.atol_per_state.size() == problem.n_states,
-            fmt::format("{}: atol_per_state has {} entries; the problem has {} states", who,
-                        options.atol_per_state.size(), problem.n_states));
+            "{}: atol_per_state has {} entries; the problem has {} states", who,
+                        options.atol_per_state.size(), problem.n_states);
     for (Eigen::Index i = 0; i < options.atol_per_state.size(); ++i) {
       const double a = options.atol_per_state[i];
-      require(std::isfinite(a) && a > 0.0, fmt::format("{}: atol_per_state[{}] = {} must be a finite number > 0", who, i, a));
+      require(std::isfinite(a) && a > 0.0, "{}: atol_per_state[{}] = {} must be a finite number > 0", who, i, a);
     }
   }
   require(options.initial_step >= 0.0 && std::isfinite(options.initial_step),
-          fmt::format("{}: initial_step = {} must be ≥ 0 (0 = automatic)", who, options.initial_step));
-  require(options.max_step > 0.0, fmt::format("{}: max_step = {} must be > 0", who, options.max_step));
-  require(options.max_steps > 0, fmt::format("{}: max_steps = {} must be > 0", who, options.max_steps));
+          "{}: initial_step = {} must be ≥ 0 (0 = automatic)", who, options.initial_step);
+  require(options.max_step > 0.0, "{}: max_step = {} must be > 0", who, options.max_step);
+  require(options.max_steps > 0, "{}: max_steps = {} must be > 0", who, options.max_steps);
   require(options.max_total_steps >= 0,
-          fmt::format("{}: max_total_steps = {} must be ≥ 0 (0 = no run budget)", who, options.max_total_steps));
+          "{}: max_total_steps = {} must be ≥ 0 (0 = no run budget)", who, options.max_total_steps);
   require(std::isfinite(options.min_step) && options.min_step >= 0.0,
-          fmt::format("{}: min_step = {} must be a finite number ≥ 0 (0 = no floor)", who, options.min_step));
+          "{}: min_step = {} must be a finite number ≥ 0 (0 = no floor)", who, options.min_step);
   require(std::isfinite(options.fixed_step) && options.fixed_step >= 0.0,
-          fmt::format("{}: fixed_step = {} must be a finite number ≥ 0 (0 = the output spacing)", who,
-                      options.fixed_step));
+          "{}: fixed_step = {} must be a finite number ≥ 0 (0 = the output spacing)", who,
+                      options.fixed_step);
   const std::string unsupported = unsupported_reason(who, capabilities_, problem);
   require(unsupported.empty(), unsupported);
   if (!problem.events.empty()) {
     for (const Event& e : problem.events) {
-      require(static_cast<bool>(e.g), fmt::format("{}: event '{}' has no event function", who, e.name));
+      require(static_cast<bool>(e.g), "{}: event '{}' has no event function", who, e.name);
       require(e.direction >= -1 && e.direction <= 1,
-              fmt::format("{}: event '{}' has direction {}; use -1, 0 or +1", who, e.name, e.direction));
+              "{}: event '{}' has direction {}; use -1, 0 or +1", who, e.name, e.direction);
     }
     require(std::isfinite(problem.event_time_tolerance_s) && problem.event_time_tolerance_s > 0.0,
-            fmt::format("{}: event_time_tolerance_s = {} must be > 0", who, problem.event_time_tolerance_s));
+            "{}: event_time_tolerance_s = {} must be > 0", who, problem.event_time_tolerance_s);
   }
-  require(!options.output_times.empty(), fmt::format("{}: no output times given", who));
+  require(!options.output_times.empty(), "{}: no output times given", who);
   double previous = t0;
   for (std::size_t i = 0; i < options.output_times.size(); ++i) {
     const double ti = options.output_times[i];
-    require(std::isfinite(ti), fmt::format("{}: output time #{} = {} is not finite", who, i, ti));
+    require(std::isfinite(ti), "{}: output time #{} = {} is not finite", who, i, ti);
     if (i == 0) {
-      require(ti >= t0, fmt::format("{}: first output time {} s is before the start time {} s", who, ti, t0));
+      require(ti >= t0, "{}: first output time {} s is before the start time {} s", who, ti, t0);
     } else {
-      require(ti > previous, fmt::format("{}: output times must increase strictly; #{} = {} s follows {} s", who, i,
-                                         ti, previous));
+      require(ti > previous, "{}: output times must increase strictly; #{} = {} s follows {} s", who, i,
+                                         ti, previous);
     }
     previous = ti;
   }
