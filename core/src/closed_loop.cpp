@@ -122,7 +122,6 @@ class ClosedLoopSystem final : public OdeSystem {
       : k_(std::move(constants)), plant_(std::move(plant)), limit_events_(limit_events && k_.limited) {
     u_ = k_.u_trim;
     y_ = Vector::Zero(k_.p);
-    xdot_ = Vector::Zero(k_.n);
     fx_ = Matrix::Zero(k_.n, k_.n);
     fu_ = Matrix::Zero(k_.n, k_.m);
     gx_ = Matrix::Zero(k_.p, k_.n);
@@ -143,16 +142,19 @@ class ClosedLoopSystem final : public OdeSystem {
     return names;
   }
 
-  /// e, v and the applied input at (t, z); writes the plant input vector into u_.
+  /// e, v and the applied input at (t, z); writes the plant input vector into u_. Of the plant's
+  /// outputs only the measured one is evaluated (Plant::output).
   LoopSignals loop_signals(double t, VectorConstRef z) {
-    u_ = k_.u_trim;
-    if (k_.exogenous) k_.exogenous(t, u_);
-    plant_->g(z.head(k_.n), u_, y_);
+    if (k_.exogenous) {
+      u_ = k_.u_trim;
+      k_.exogenous(t, u_);
+    }  // without exogenous inputs u_ keeps u_trim (set at construction) but for the controlled one
+    u_[k_.ci] = k_.u_trim[k_.ci];
+    plant_->output(k_.mo, z.head(k_.n), u_, y_);
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
     const double e = k_.F * r - k_.H * measured;
-    if (k_.nc > 0) controller_out_.noalias() = k_.Cc * z.tail(k_.nc);
-    const double v = (k_.nc > 0 ? controller_out_[0] : 0.0) + k_.Dc * e;
+    const double v = controller_state_output(z) + k_.Dc * e;
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -166,16 +168,14 @@ class ClosedLoopSystem final : public OdeSystem {
 
   void rhs(double t, VectorConstRef z, VectorRef zdot) override {
     const LoopSignals s = loop_signals(t, z);
-    plant_->f(z.head(k_.n), u_, xdot_);
-    zdot.head(k_.n) = xdot_;
+    plant_->f(z.head(k_.n), u_, zdot.head(k_.n));
     if (k_.nc == 0) return;
     if (clamped()) {
       zdot.tail(k_.nc).setZero();  // conditional integration: hold the controller while clamped
       return;
     }
-    zdot.tail(k_.nc).noalias() = k_.Ac * z.tail(k_.nc);
     // Back-calculation feeds the limited-minus-demanded input back (zero when not saturated).
-    zdot.tail(k_.nc) += k_.Bc.col(0) * (s.error + k_.k_aw * (s.applied_output - s.controller_output));
+    controller_rate(z, s.error + k_.k_aw * (s.applied_output - s.controller_output), zdot);
   }
 
   [[nodiscard]] bool has_jacobian() const override { return plant_->has_jacobians(); }
@@ -191,6 +191,27 @@ class ClosedLoopSystem final : public OdeSystem {
   void evaluate_signals(double t, VectorConstRef z, VectorRef out) override;
 
  private:
+  /// C_c·x_c, by a plain loop: the controller has a handful of states, too few for a matrix kernel.
+  [[nodiscard]] double controller_state_output(VectorConstRef z) const {
+    const double* c = k_.Cc.data();
+    const double* xc = z.data() + k_.n;
+    double sum = 0.0;
+    for (int j = 0; j < k_.nc; ++j) sum += c[j] * xc[j];
+    return sum;
+  }
+  /// x_c' = A_c·x_c + B_c·w into the controller part of zdot (A_c column-major).
+  void controller_rate(VectorConstRef z, double w, VectorRef zdot) const {
+    const int nc = k_.nc;
+    const double* a = k_.Ac.data();
+    const double* b = k_.Bc.data();
+    const double* xc = z.data() + k_.n;
+    double* out = zdot.data() + k_.n;
+    for (int i = 0; i < nc; ++i) {
+      double sum = 0.0;
+      for (int j = 0; j < nc; ++j) sum += a[i + j * nc] * xc[j];
+      out[i] = sum + b[i] * w;
+    }
+  }
   [[nodiscard]] bool clamped() const {
     return k_.anti_windup == AntiWindup::kClamp && (clamped_high_ || clamped_low_);
   }
@@ -228,7 +249,7 @@ class ClosedLoopSystem final : public OdeSystem {
   bool clamped_high_{false};
   bool clamped_low_{false};
   // Work buffers, sized once.
-  Vector u_, y_, xdot_;
+  Vector u_, y_;
   Matrix fx_, fu_, gx_, gu_;
   Vector fu_c_, fu_scaled_;
   Eigen::RowVectorXd de_dx_;

@@ -71,6 +71,11 @@ void VehiclePlant::f(VectorConstRef x, VectorConstRef u, VectorRef xdot) {
 
 void VehiclePlant::g(VectorConstRef x, VectorConstRef u, VectorRef y) { vehicle_outputs<double>(p_, layout_, x, u, y); }
 
+void VehiclePlant::output(int i, VectorConstRef x, VectorConstRef u, VectorRef y) {
+  if (i != vehicle::kTractionDelta) return g(x, u, y);
+  y[i] = traction_delta_N<double>(p_, layout_, vehicle_normal_load<double>(p_, layout_, x, u));
+}
+
 void VehiclePlant::jacobian(VectorConstRef x, VectorConstRef u, MatrixRef fx, MatrixRef fu) {
   vehicle_jacobian(p_, layout_, mode_, x, u, fx, fu);
 }

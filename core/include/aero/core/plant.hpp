@@ -53,6 +53,14 @@ class Plant {
   virtual void f(VectorConstRef x, VectorConstRef u, VectorRef xdot) = 0;
   /// y = g(x, u). Allocation-free.
   virtual void g(VectorConstRef x, VectorConstRef u, VectorRef y) = 0;
+  /// Writes y[i] = g_i(x, u), the one output a loop feeds back, into the work vector y
+  /// (n_outputs entries; the others may be left as they are or overwritten). The default
+  /// evaluates all of g; a plant whose outputs are costly computes only output i — with the
+  /// operations g uses for it, so that both give the same number. Allocation-free.
+  virtual void output(int i, VectorConstRef x, VectorConstRef u, VectorRef y) {
+    static_cast<void>(i);
+    g(x, u, y);
+  }
   /// True when jacobian() and output_jacobian() are exact.
   [[nodiscard]] virtual bool has_jacobians() const = 0;
   /// fx = ∂f/∂x (n×n), fu = ∂f/∂u (n×m) in the current mode; both arrive sized.

@@ -500,45 +500,65 @@ void vehicle_rhs(const VehiclePlantParameters& p, const VehicleLayout& layout, F
   }
 }
 
+/// The tyre's normal force at (x, u): ΔF_N, F_N and the tyre deflection δ (rigid: 0).
+template <class T>
+struct NormalLoad {
+  T delta_N;         ///< ΔF_N = F_N − F_N0 [N]
+  T total_N;         ///< F_N [N]
+  T deflection_m;    ///< δ [m] (rigid: 0)
+};
+template <class T>
+[[nodiscard]] NormalLoad<T> vehicle_normal_load(const VehiclePlantParameters& p, const VehicleLayout& layout,
+                                                const Eigen::Ref<const DynVector<T>>& x,
+                                                const Eigen::Ref<const DynVector<T>>& u) {
+  using namespace vehicle;
+  const SeedPlantParameters& b = p.base;
+  const T& alpha = x[layout.alpha];
+  const double static_normal_force_N = layout.constants.static_normal_force_N;
+  NormalLoad<T> load{vehicle_detail::constant_like(alpha, 0.0), vehicle_detail::constant_like(alpha, 0.0),
+                     vehicle_detail::constant_like(alpha, 0.0)};
+  if (p.tire.model == TireModel::kRigid) {
+    const T compression = x[layout.compression] + u[kRoadHeight];
+    const T compression_rate = x[layout.compression_rate] + u[kRoadRate];
+    load.delta_N = b.spring_N_per_m * compression + b.damper_N_s_per_m * compression_rate;
+    load.total_N = static_normal_force_N + load.delta_N;
+  } else {
+    load.deflection_m = x[layout.wheel_displacement] + u[kRoadHeight];
+    load.total_N = tire_normal_force_N<T>(p.tire, load.deflection_m, x[layout.wheel_velocity] + u[kRoadRate]);
+    load.delta_N = load.total_N - static_normal_force_N;
+  }
+  return load;
+}
+
+/// The additional traction μ(F_N)·F_N − μ₀·F_N0 of a normal load (μ₀·ΔF_N, the seed's operation,
+/// when p_D2 = 0; μ₀·ΔF_N·(1 + p_D2·F_N/F_N0) otherwise, without cancellation).
+template <class T>
+[[nodiscard]] T traction_delta_N(const VehiclePlantParameters& p, const VehicleLayout& layout, const NormalLoad<T>& load) {
+  const double mu0 = p.base.friction_coefficient;
+  if (p.tire.load_sensitivity == 0.0) return mu0 * load.delta_N;
+  return mu0 * load.delta_N * (1.0 + p.tire.load_sensitivity * load.total_N / layout.constants.static_normal_force_N);
+}
+
 /// y = g(x, u), vehicle::Output layout (kNumOutputs entries).
 template <class T>
 void vehicle_outputs(const VehiclePlantParameters& p, const VehicleLayout& layout,
                      const Eigen::Ref<const DynVector<T>>& x, const Eigen::Ref<const DynVector<T>>& u,
                      Eigen::Ref<DynVector<T>> y) {
   using namespace vehicle;
-  const SeedPlantParameters& b = p.base;
   const T& alpha = x[layout.alpha];
   const AeroLoads<T> loads = vehicle_aero_loads<T, T>(p, alpha, u[kSpeed]);
-  const double static_normal_force_N = layout.constants.static_normal_force_N;
-
-  T normal_force_delta = vehicle_detail::constant_like(alpha, 0.0);
-  T normal_force = vehicle_detail::constant_like(alpha, 0.0);
-  T tire_deflection = vehicle_detail::constant_like(alpha, 0.0);
-  if (p.tire.model == TireModel::kRigid) {
-    const T compression = x[layout.compression] + u[kRoadHeight];
-    const T compression_rate = x[layout.compression_rate] + u[kRoadRate];
-    normal_force_delta = b.spring_N_per_m * compression + b.damper_N_s_per_m * compression_rate;
-    normal_force = static_normal_force_N + normal_force_delta;
-  } else {
-    tire_deflection = x[layout.wheel_displacement] + u[kRoadHeight];
-    normal_force = tire_normal_force_N<T>(p.tire, tire_deflection, x[layout.wheel_velocity] + u[kRoadRate]);
-    normal_force_delta = normal_force - static_normal_force_N;
-  }
-
-  const double mu0 = b.friction_coefficient;
+  const NormalLoad<T> load = vehicle_normal_load<T>(p, layout, x, u);
+  const T& normal_force = load.total_N;
+  y[kTractionDelta] = traction_delta_N<T>(p, layout, load);
   if (p.tire.load_sensitivity == 0.0) {
-    y[kTractionDelta] = mu0 * normal_force_delta;  // the seed's operation
-    y[kTraction] = mu0 * normal_force;
+    y[kTraction] = p.base.friction_coefficient * normal_force;
   } else {
-    const double pd2 = p.tire.load_sensitivity;
-    // μ(F_N)·F_N − μ₀·F_N0 = μ₀·ΔF_N·(1 + p_D2·F_N/F_N0), without cancellation.
-    y[kTractionDelta] = mu0 * normal_force_delta * (1.0 + pd2 * normal_force / static_normal_force_N);
-    y[kTraction] = friction_coefficient_at<T>(p, static_normal_force_N, normal_force) * normal_force;
+    y[kTraction] = friction_coefficient_at<T>(p, layout.constants.static_normal_force_N, normal_force) * normal_force;
   }
   y[kDownforce] = loads.downforce_N;
   y[kNormalForce] = normal_force;
   y[kDrag] = loads.drag_N;
-  y[kTireDeflection] = tire_deflection;
+  y[kTireDeflection] = load.deflection_m;
 
   const T motor_torque = motor_torque_N_m<T>(p, layout, x, u);
   y[kMotorTorque] = motor_torque;

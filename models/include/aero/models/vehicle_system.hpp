@@ -65,6 +65,8 @@ class VehiclePlant final : public Plant {
   [[nodiscard]] std::vector<std::string> state_names() const override { return layout_.state_names; }
   void f(VectorConstRef x, VectorConstRef u, VectorRef xdot) override;
   void g(VectorConstRef x, VectorConstRef u, VectorRef y) override;
+  /// ΔF_f (the output the loops feed back) without the aerodynamics; any other output by g.
+  void output(int i, VectorConstRef x, VectorConstRef u, VectorRef y) override;
   [[nodiscard]] bool has_jacobians() const override { return true; }
   void jacobian(VectorConstRef x, VectorConstRef u, MatrixRef fx, MatrixRef fu) override;
   void output_jacobian(VectorConstRef x, VectorConstRef u, MatrixRef gx, MatrixRef gu) override;
