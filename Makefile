@@ -2,6 +2,7 @@
 #   make run   install missing packages, build the release preset, run the default scenario
 #   make test  install missing packages, build, run the whole suite, then again under ASan+UBSan
 #   make fuzz  install clang-14 + libFuzzer, build tests/fuzz (ASan+UBSan), run each harness FUZZ_SECONDS
+#   make bench-compare  the seed closed loop against SciPy's solve_ivp, side by side (bench/compare_scipy.py)
 #   make docs  regenerate the parameter tables of README.md and docs/high_fidelity.md from the descriptors
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 OUT  ?= out
@@ -9,7 +10,7 @@ FUZZ_SECONDS ?= 60
 FUZZ_SEED ?= 1
 FUZZ_HARNESSES = config coefficients csv
 
-.PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean
+.PHONY: run test deps build build-dev test-release test-dev bench bench-compare docs fuzz fuzz-deps build-fuzz clean
 
 deps:
 	@bash scripts/install-deps.sh
@@ -61,6 +62,11 @@ fuzz: build-fuzz
 
 bench: build
 	@./build/bin/activeaero-bench
+
+# Debian's python3 (the scipy package is built for it), not whatever python3 comes first on PATH.
+bench-compare: build
+	@bash scripts/install-deps.sh python3-scipy
+	@/usr/bin/python3 bench/compare_scipy.py --build build
 
 clean:
 	rm -rf build build-dev build-fuzz $(OUT)
