@@ -2,6 +2,7 @@
 # step metrics. Depends on nothing of the project.
 add_library(aero_core
   src/integrator.cpp
+  src/trajectory.cpp
   src/range_monitor.cpp
   src/lti.cpp
   src/linearize.cpp

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <new>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -132,6 +133,44 @@ TEST_CASE("an integration step allocates nothing, on every back end", "[allocati
         // An exact back end takes one step per output interval whatever its length.
         if (!entry.capabilities.exact_for_lti) CHECK(steps_long > steps_short);
         CHECK(long_run == short_run);
+      }
+    }
+  }
+}
+
+TEST_CASE("an output sample allocates nothing, on every back end", "[allocation]") {
+  // The same runs on a grid of 10 and of 100 output times over the same interval: the outputs are
+  // stored in one block reserved before the run (IntegratorResult::x, a Trajectory), so ten times
+  // the samples cost not one more allocation. The observer sees every sample as it is recorded.
+  Config seed;
+  Config hf = high_fidelity({"road.profile=\"flat\"", "vehicle.speed_profile=\"constant\""});
+  for (const auto& [label, config, t_end] : {std::tuple{"seed", seed, 0.2}, std::tuple{"high-fidelity", hf, 0.02}}) {
+    const ScenarioSetup setup = make_setup(config);
+    for (const ScenarioProblem& sp : build_scenario(config, setup, PlantSelection::kBoth)) {
+      for (const IntegratorEntry& entry : solvers::registered_integrators()) {
+        if (!unsupported_reason(entry.name, entry.capabilities, sp.problem).empty()) continue;
+        INFO(label << ", " << sp.plant << " plant, " << entry.name);
+        const auto integrator = entry.make();
+        IntegratorOptions options = integrator_options(config.solver, {t_end}, sp.problem.state_names);
+        options.fixed_step = 1e-4;
+        options.max_steps = 10'000'000;
+        long observed = 0;
+        options.output_observer = [&observed](double, VectorConstRef) { ++observed; };
+        const auto run = [&](std::size_t samples) {
+          options.output_times = output_grid(t_end, t_end / static_cast<double>(samples - 1));
+          REQUIRE(options.output_times.size() == samples);
+          return allocations_in([&] {
+            const IntegratorResult r = integrator->integrate(sp.problem, sp.t0, sp.x0, options);
+            REQUIRE(r.ok());
+            REQUIRE(r.x.size() == samples);
+          });
+        };
+        (void)run(10);  // warm-up
+        observed = 0;
+        const long coarse = run(10);
+        const long fine = run(100);
+        CHECK(observed == 110);
+        CHECK(fine == coarse);
       }
     }
   }

@@ -33,7 +33,7 @@ std::vector<Case> cases() {
 
 /// States and signals of one integration of `sp` (a private copy of it).
 struct Outcome {
-  std::vector<Vector> x;
+  Trajectory x;
   std::vector<Vector> signals;
   long steps{0};
 };

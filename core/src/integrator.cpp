@@ -30,8 +30,15 @@ IntegrationError::IntegrationError(const std::string& solver, IntegrationFailure
 
 void record_output(IntegratorResult& result, const IntegratorOptions& options, double t, VectorConstRef x) {
   result.t.push_back(t);
-  result.x.emplace_back(x);
+  result.x.push_back(x);
   if (options.output_observer) options.output_observer(t, x);
+}
+
+void reserve_outputs(IntegratorResult& result, const IntegratorOptions& options, Eigen::Index n_states) {
+  // One more than the grid: a run that stops at an event records the event time as well.
+  const std::size_t samples = options.output_times.size() + 1;
+  result.t.reserve(samples);
+  result.x.reserve(samples, n_states);
 }
 
 const IntegratorResult& IntegratorResult::require_success() const {

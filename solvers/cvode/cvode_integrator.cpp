@@ -211,8 +211,7 @@ IntegratorResult integrate_with_cvode(int lmm, const char* solver_name, const Od
   const int n_events = static_cast<int>(problem.events.size());
 
   IntegratorResult result;
-  result.t.reserve(options.output_times.size());
-  result.x.reserve(options.output_times.size());
+  reserve_outputs(result, options, n);
 
   CallbackData data;
   data.problem = &problem;

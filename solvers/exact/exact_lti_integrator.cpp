@@ -61,8 +61,7 @@ IntegratorResult ExactLtiIntegrator::do_integrate(const OdeProblem& problem, dou
   }
 
   IntegratorResult result;
-  result.t.reserve(options.output_times.size());
-  result.x.reserve(options.output_times.size());
+  reserve_outputs(result, options, n);
   std::vector<Propagator> cache;
   Vector x = x0;
   Vector u = Vector::Zero(m);

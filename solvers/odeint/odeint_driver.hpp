@@ -121,9 +121,7 @@ class Driver {
         n_events_(static_cast<int>(sys.problem().events.size())) {}
 
   IntegratorResult run(double t0, VectorConstRef x0) {
-    const auto& outs = options_.output_times;
-    result_.t.reserve(outs.size());
-    result_.x.reserve(outs.size());
+    reserve_outputs(result_, options_, sys_.size());
     try {
       loop(t0, x0);
     } catch (const NonFiniteEventFunction& e) {

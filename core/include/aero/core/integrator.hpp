@@ -8,6 +8,7 @@
 #pragma once
 
 #include "aero/core/ode_problem.hpp"
+#include "aero/core/trajectory.hpp"
 #include "aero/core/types.hpp"
 
 #include <functional>
@@ -109,7 +110,7 @@ struct IntegratorResult {
   IntegrationStatus status{IntegrationStatus::kSuccess};
   IntegrationFailure failure;            ///< Filled when status == kFailure.
   std::vector<double> t;                 ///< Output times reached [s].
-  std::vector<Vector> x;                 ///< State at each output time.
+  Trajectory x;                          ///< State at each output time (x[k] at t[k]), in one block.
   IntegratorStats stats;
   std::vector<EventRecord> events;       ///< Events located, in time order.
 
@@ -121,8 +122,12 @@ struct IntegratorResult {
 };
 
 /// Appends the output sample (t, x) to `result` and shows it to options.output_observer: what
-/// every back end does at each output time (and at a stopping event).
+/// every back end does at each output time (and at a stopping event). Allocation-free once
+/// reserve_outputs has run.
 void record_output(IntegratorResult& result, const IntegratorOptions& options, double t, VectorConstRef x);
+/// Reserves room for every output time of `options` (one block for the states, one for the times):
+/// what every back end does before it starts, so that recording an output never allocates.
+void reserve_outputs(IntegratorResult& result, const IntegratorOptions& options, Eigen::Index n_states);
 
 /// What a back end can do, in one record: the driver, the study, the benchmarks and the tests ask
 /// this (Integrator::capabilities(), IntegratorEntry::capabilities) instead of comparing names or
