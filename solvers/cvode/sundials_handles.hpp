@@ -75,8 +75,15 @@ Pointer require_allocated(Pointer p) {
 }  // namespace detail
 
 /// Serial N_Vector of length n (uninitialised contents).
+/// The vector has SUNDIALS' fused operations enabled (N_VEnableFusedOps_Serial), as have the
+/// vectors CVODE clones from it: N_VLinearCombination and N_VScaleAddMulti, which CVODE uses to
+/// predict, interpolate (CVodeGetDky) and rescale its Nordsieck history, then run as one loop
+/// instead of one N_VLinearSum call per history vector — the same multiplications and additions in
+/// the same order (results bit-identical), a fraction of the calls.
 inline NVectorPtr make_serial_vector(sunindextype n, const Context& context) {
-  return detail::require_allocated(NVectorPtr(N_VNew_Serial(n, context.get())));
+  NVectorPtr v = detail::require_allocated(NVectorPtr(N_VNew_Serial(n, context.get())));
+  if (N_VEnableFusedOps_Serial(v.get(), SUNTRUE) != 0) throw std::runtime_error("N_VEnableFusedOps_Serial failed");
+  return v;
 }
 
 /// Dense rows×cols SUNMatrix, column-major storage (SUNDenseMatrix_Data).
