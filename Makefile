@@ -66,7 +66,7 @@ bench: build
 # Debian's python3 (the scipy package is built for it), not whatever python3 comes first on PATH.
 bench-compare: build
 	@bash scripts/install-deps.sh python3-scipy
-	@/usr/bin/python3 bench/compare_scipy.py --build build
+	@/usr/bin/python3 bench/compare_scipy.py --build build --scaling
 
 clean:
 	rm -rf build build-dev build-fuzz $(OUT)

@@ -181,11 +181,37 @@ def same_equations(loop, build):
     return reference, float(np.max(np.abs(loop.traction(sol.y) - reference)) / np.max(np.abs(reference)))
 
 
+def scaling(build):
+    """BM_ClosedLoopScaling: time per run against simulated time (3, 30, 300 s) and against the
+    number of outputs (0.1, 1, 10 ms over 3 s); the exponent p of time ∝ size^p by least squares in
+    log-log (1 = linear)."""
+    out = subprocess.run([os.path.join(build, "bin", "activeaero-bench"), "--benchmark_filter=BM_ClosedLoopScaling",
+                          "--benchmark_format=json"], check=True, capture_output=True, text=True).stdout
+    series = {}
+    for b in json.loads(out)["benchmarks"]:
+        _, solver, case = b["name"].split("/")
+        kind, value = case.split(":")
+        size = float(value.rstrip("ms")) if kind == "t_end" else 3.0 / (float(value.rstrip("ms")) * 1e-3)
+        series.setdefault((solver, kind), []).append((size, b["cpu_time"], b["time_unit"]))
+    print("\nScaling (BM_ClosedLoopScaling, cpu time): exponent p of time ~ size^p")
+    fits = {}
+    for (solver, kind), points in sorted(series.items()):
+        sizes = np.log([p[0] for p in points])
+        times = np.log([p[1] for p in points])
+        slope = float(np.polyfit(sizes, times, 1)[0])
+        label = "simulated time 3/30/300 s" if kind == "t_end" else "outputs 30k/3k/300 (0.1/1/10 ms)"
+        cells = ", ".join(f"{p[1]:.3g} {p[2]}" for p in sorted(points))
+        print(f"  {solver:15s} {label:34s} p = {slope:.3f}   ({cells})")
+        fits[f"{solver}/{kind}"] = slope
+    return fits
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--build", default="build", help="CMake build directory (default: build)")
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per method, median reported (default 5)")
     parser.add_argument("--json", help="also write the figures to this file")
+    parser.add_argument("--scaling", action="store_true", help="also run BM_ClosedLoopScaling and fit the exponents")
     args = parser.parse_args()
 
     loop = SeedLoop()
@@ -235,6 +261,7 @@ def main():
     print(f"\ncvode-bdf vs SciPy BDF: {bdf_ratio:.0f}x wall ({bdf_cpu:.0f}x cpu)  [target >= 150x]")
     print(f"fastest nonlinear back end ({best_cpp}) vs SciPy's fastest ({best_scipy}): {best_ratio:.0f}x wall "
           f"({best_cpu:.0f}x cpu)  [target >= 200x]")
+    fits = scaling(args.build) if args.scaling else {}
     agree = equations_diff <= 1e-7 and worst <= allowed_N
     print(f"responses agree: {'yes' if agree else 'NO'} (same equations to {equations_diff:.1e} of the peak; every "
           f"response within {worst:.2e} N of the reference, allowed {allowed_N:.2e} N)")
@@ -243,7 +270,7 @@ def main():
         with open(args.json, "w") as f:
             json.dump({"scipy": strip, "activeaero": cpp_rows, "cvode_bdf_vs_scipy_bdf": bdf_ratio,
                        "fastest_vs_fastest": best_ratio, "equations_rel_diff": equations_diff,
-                       "max_abs_diff_N": worst}, f, indent=2)
+                       "max_abs_diff_N": worst, "scaling_exponents": fits}, f, indent=2)
     return 0 if agree else 1
 
 
