@@ -12,6 +12,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -275,4 +276,33 @@ TEST_CASE("integrate() refuses what the capability record excludes, before the b
     CHECK(lti_only.integrate(problem, 0.0, ones(), good_options()).ok());
     CHECK(lti_only.calls() == 1);
   }
+}
+
+TEST_CASE("Trajectory keeps the samples in one block and reads like a vector of states", "[integrator]") {
+  aero::Trajectory x;
+  x.reserve(3, 2);
+  x.push_back(Vector::Constant(2, 1.0));
+  const Vector second = (Vector(2) << 2.0, -3.0).finished();
+  x.emplace_back(second);
+  x.push_back(Vector::Constant(2, 4.5));
+  REQUIRE(x.size() == 3);
+  CHECK(x.dimension() == 2);
+  CHECK(x[1] == second);
+  CHECK(x.front() == Vector::Constant(2, 1.0));
+  const Vector& last = x.back();  // converts to a Vector, as the std::vector<Vector> it replaces did
+  CHECK(last == Vector::Constant(2, 4.5));
+  // Column k of the block is sample k, contiguous in the order recorded.
+  CHECK(x.matrix().col(1) == second);
+  CHECK(x.matrix().data()[2] == 2.0);
+  CHECK(x.matrix().data()[3] == -3.0);
+  std::vector<double> firsts;
+  for (const Vector& sample : x) firsts.push_back(sample[0]);
+  CHECK(firsts == std::vector<double>{1.0, 2.0, 4.5});
+  x[0][1] = 7.0;  // a writable view
+  CHECK(x.to_vectors()[0][1] == 7.0);
+  aero::Trajectory copy = x;
+  CHECK(copy == x);
+  copy[2][0] = 0.0;
+  CHECK(copy != x);
+  CHECK_THROWS_WITH(x.push_back(Vector::Zero(3)), Contains("a sample of 3 entries after samples of 2"));
 }
