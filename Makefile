@@ -3,6 +3,7 @@
 #   make test  install missing packages, build, run the whole suite, then again under ASan+UBSan
 #   make fuzz  install clang-14 + libFuzzer, build tests/fuzz (ASan+UBSan), run each harness FUZZ_SECONDS
 #   make cluster-test  install Slurm + MUNGE, start a private one-node Slurm, run docs/cluster.md's recipes
+#   make bench-compare  the seed closed loop against SciPy's solve_ivp, side by side (bench/compare_scipy.py)
 #   make docs  regenerate the parameter tables of README.md and docs/high_fidelity.md from the descriptors
 #   make install PREFIX=P  build (release) and install libraries, headers, driver, CMake package, Python module into P
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
@@ -12,7 +13,7 @@ FUZZ_SEED ?= 1
 FUZZ_HARNESSES = config coefficients csv
 PREFIX ?= /usr/local
 
-.PHONY: run test deps build build-dev test-release test-dev bench docs fuzz fuzz-deps build-fuzz clean install
+.PHONY: run test deps build build-dev test-release test-dev bench bench-compare docs fuzz fuzz-deps build-fuzz clean install
 .PHONY: cluster-deps cluster-test
 
 deps:
@@ -78,6 +79,11 @@ install: build
 
 bench: build
 	@./build/bin/activeaero-bench
+
+# Debian's python3 (the scipy package is built for it), not whatever python3 comes first on PATH.
+bench-compare: build
+	@bash scripts/install-deps.sh python3-scipy
+	@/usr/bin/python3 bench/compare_scipy.py --build build --scaling
 
 clean:
 	rm -rf build build-dev build-fuzz $(OUT)
