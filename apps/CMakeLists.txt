@@ -12,6 +12,11 @@ add_library(aero_app
   src/interrupt.cpp
   src/study.cpp
   src/parameter_docs.cpp
+  src/sweep_spec.cpp
+  src/study_journal.cpp
+  src/linearization_study.cpp
+  src/linearization_study_output.cpp
+  src/linearization_study_plots.cpp
 )
 add_library(aero::app ALIAS aero_app)
 target_include_directories(aero_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -3,6 +3,7 @@
 #include "aero/app/config.hpp"
 #include "aero/app/interrupt.hpp"
 #include "aero/app/json_number.hpp"
+#include "aero/app/linearization_study.hpp"
 #include "aero/app/lti_input.hpp"
 #include "aero/app/scenario.hpp"
 #include "aero/app/study.hpp"
@@ -236,6 +237,11 @@ struct Cli {
   int repeats = 3;
   std::string study_dir = "out/study";
   LtiInput lti_input;
+  LinearizationCommand linearization;
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+  CLI::App* study_linearization_cmd = nullptr;
+  CLI::App* study_merge_cmd = nullptr;
   CLI::App* show_cmd = nullptr;
   CLI::App* update_docs_cmd = nullptr;
   CLI::App* trim_cmd = nullptr;
@@ -284,6 +290,28 @@ void add_model_commands(CLI::App& app, Cli& c) {
                         "report the largest discrepancy per signal against the tightest one");
 }
 
+/// `study linearization` and `study merge` (apps/include/aero/app/linearization_study.hpp).
+void add_linearization_study_commands(CLI::App* study_cmd, Cli& c) {
+  LinearizationCommand& l = c.linearization;
+  c.study_linearization_cmd = study_cmd->add_subcommand(
+      "linearization", "where the linear model stops telling the truth: sweep keys, re-linearise at every point, "
+                       "compare nonlinear and linear runs, find the validity envelope");
+  c.common.add_to(c.study_linearization_cmd);
+  c.study_linearization_cmd->add_option("--sweep", l.sweeps, "KEY=a,b,c | KEY=start:stop:count | KEY=start:stop:count:log (repeatable: the full grid)")
+      ->type_name("KEY=SPEC")->required()->take_all();
+  c.study_linearization_cmd->add_option("--threshold", l.threshold_pct, "envelope threshold on the metric [%]")->capture_default_str();
+  c.study_linearization_cmd->add_option("--metric", l.metric, "envelope metric: relative_error_pct, rms_relative_error_pct, steady_state_difference_pct, overshoot_difference_pct, settling_time_difference_pct")->capture_default_str();
+  c.study_linearization_cmd->add_option("--jobs", l.jobs, "threads (default: one per core)");
+  c.study_linearization_cmd->add_option("--shard", l.shard, "run only shard K of N (K = 0 … N-1) into -o DIR; combine with study merge")->type_name("K/N");
+  c.study_linearization_cmd->add_flag("--resume", l.resume, "finish an interrupted study from its journal in -o DIR");
+  c.study_linearization_cmd->add_option("-o,--output", l.out_dir, "output directory")->required();
+  c.study_linearization_cmd->add_flag("--json", l.json, "print summary and envelope as JSON (no progress line)");
+  c.study_merge_cmd = study_cmd->add_subcommand("merge", "combine the shard directories of one study into its whole output");
+  c.study_merge_cmd->add_option("dirs", c.merge_dirs, "shard directories (study linearization --shard K/N -o DIR)")->required();
+  c.study_merge_cmd->add_option("-o,--output", c.merge_out, "output directory")->required();
+  c.study_merge_cmd->add_flag("--json", c.json, "print summary and envelope as JSON");
+}
+
 void add_study_commands(CLI::App& app, Cli& c) {
   c.solvers_cmd = app.add_subcommand("solvers", "list the integration back ends and their capabilities");
   auto* study_cmd = app.add_subcommand("study", "numerical studies");
@@ -298,6 +326,7 @@ void add_study_commands(CLI::App& app, Cli& c) {
   c.study_solvers_cmd->add_option("-o,--output", c.study_dir, "output directory for work_precision.{csv,json,png}")
       ->capture_default_str();
   c.study_solvers_cmd->add_flag("--json", c.json, "print work_precision.json to stdout");
+  add_linearization_study_commands(study_cmd, c);
 }
 
 void add_lti_input(CLI::App* sub, LtiInput& in) {
@@ -415,6 +444,13 @@ int dispatch(const Cli& c) {
   if (*c.stepinfo_cmd) return run_lti_stepinfo(c.lti_input, metric_options(c.rise_limits, c.settling_threshold), c.json);
   if (*c.update_docs_cmd) return update_docs(c.doc_files);
   if (*c.lsiminfo_cmd) return run_lti_lsiminfo(c.lti_input, c.settling_threshold, c.json);
+  if (*c.study_merge_cmd) return run_merge_command(c.merge_dirs, c.merge_out, c.json);
+  if (*c.study_linearization_cmd) {
+    LinearizationCommand command = c.linearization;
+    if (!c.common.config_file.empty()) command.config_file = c.common.config_file;
+    command.assignments = c.common.assignments;
+    return run_linearization_command(command);
+  }
   const Config config = c.common.load();
   if (*c.show_cmd) {
     std::cout << (c.markdown ? doc_table_markdown("config-keys") : to_toml(config));
@@ -446,7 +482,9 @@ int run_cli(int argc, char** argv) {
   add_lti_commands(app, cli);
   if (const std::optional<int> done = parse(app, argc, argv)) return *done;
   // The long-running commands stop cleanly on SIGINT/SIGTERM; the others keep the default action.
-  if (*cli.sim_cmd || *cli.study_solvers_cmd) install_interrupt_handlers();
+  if (*cli.sim_cmd || *cli.study_solvers_cmd || *cli.study_linearization_cmd || *cli.study_merge_cmd) {
+    install_interrupt_handlers();
+  }
   try {
     return dispatch(cli);
   } catch (const Interrupted& e) {

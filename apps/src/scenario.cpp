@@ -163,9 +163,12 @@ ScenarioSetup make_setup(const Config& config) {
     throw ConfigError(fmt::format("controller.type = \"{}\": the controller is improper", to_string(config.controller.type)));
   }
   s.prefilter = resolve_prefilter(config, s);
-  const double demand = config.scenario.demand_step_N;
-  s.demand_N = [demand](double t) { return t >= 0.0 ? demand : 0.0; };
+  s.demand_N = demand_step(config.scenario.demand_step_N);
   return s;
+}
+
+std::function<double(double)> demand_step(double demand_N) {
+  return [demand_N](double t) { return t >= 0.0 ? demand_N : 0.0; };
 }
 
 namespace {
@@ -356,8 +359,14 @@ void add_disturbance_metrics(const Config& config, const StepInfoOptions& metric
 
 ScenarioResult run_scenario(const Config& config, PlantSelection plants, const StepInfoOptions& metrics) {
   validate(metrics);
+  return run_scenario(config, make_setup(config), plants, metrics);
+}
+
+ScenarioResult run_scenario(const Config& config, ScenarioSetup setup, PlantSelection plants,
+                            const StepInfoOptions& metrics) {
+  validate(metrics);
   ScenarioResult result;
-  result.setup = make_setup(config);
+  result.setup = std::move(setup);
   const std::vector<ScenarioProblem> problems = build_scenario(config, result.setup, plants);
   const auto integrator = solvers::make_integrator(config.solver.name);
   result.t_s = problems.front().output_times;

@@ -64,6 +64,9 @@ struct ScenarioSetup {
 /// Trim, linearise, build the loop. Throws ConfigError / std::runtime_error with a clear message.
 [[nodiscard]] ScenarioSetup make_setup(const Config& config);
 
+/// r(t) of a demand step of `demand_N` at t = 0 (ScenarioSetup::demand_N).
+[[nodiscard]] std::function<double(double t)> demand_step(double demand_N);
+
 /// The problems of the selected plants, in the order nonlinear, linear.
 [[nodiscard]] std::vector<ScenarioProblem> build_scenario(const Config& config, const ScenarioSetup& setup,
                                                           PlantSelection plants);
@@ -136,6 +139,9 @@ struct ScenarioResult {
 
 /// Throws ConfigError, std::invalid_argument, or IntegrationError (t, h, flag) on failure.
 [[nodiscard]] ScenarioResult run_scenario(const Config& config, PlantSelection plants,
+                                          const StepInfoOptions& metrics = {});
+/// The same with a set-up already made for `config` (make_setup), e.g. shared by many runs.
+[[nodiscard]] ScenarioResult run_scenario(const Config& config, ScenarioSetup setup, PlantSelection plants,
                                           const StepInfoOptions& metrics = {});
 
 }  // namespace aero::app
