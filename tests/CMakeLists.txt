@@ -29,7 +29,8 @@ aero_add_test_exe(test_models test_seed_plant.cpp)
 target_link_libraries(test_models PRIVATE aero::models)
 
 aero_add_test_exe(test_app test_config.cpp test_parameter_docs.cpp test_open_loop.cpp test_closed_loop.cpp test_study.cpp
-  test_concurrency.cpp)
+  test_concurrency.cpp
+  test_linearization_study.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(test_app PRIVATE aero::app Boost::headers Threads::Threads)
 target_compile_definitions(test_app PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -301,10 +301,14 @@ std::string study_text(const LinearizationStudy& study) {
   }
   out += fmt::format("{}\n", fmt::join(counts, ", "));
   if (study.small_amplitude_exponent) {
-    out += fmt::format("Small-amplitude exponent of max |error| over the {} smallest amplitudes: {:.4f} (2 for a smooth "
-                       "plant; relative error {:.4f})\n",
-                       study.small_amplitude_points.size(), *study.small_amplitude_exponent,
-                       *study.small_amplitude_exponent - 1.0);
+    const double p = *study.small_amplitude_exponent;
+    out += fmt::format("Small-amplitude exponent of max |error| over the {} smallest amplitudes: {:.4f} (relative error "
+                       "{:.4f}); {}\n",
+                       study.small_amplitude_points.size(), p, p - 1.0,
+                       std::abs(p - 2.0) <= 0.1
+                           ? "2 as a linearisation error of a smooth plant must be"
+                           : "NOT 2: the error does not vanish like amplitude^2 here (amplitudes not yet small, a "
+                             "disturbance, or a non-smooth element: stops, limits, clipping)");
   }
   if (study.envelope) out += envelope_text(*study.envelope);
   return out;
@@ -491,7 +495,9 @@ std::string identity_difference(const nlohmann::json& journal, const nlohmann::j
   const nlohmann::json b = now.at("config").flatten();
   for (const auto& [key, value] : b.items()) {
     if (!a.contains(key) || a.at(key) != value) {
-      return fmt::format("the configuration differs at {} (journal: {}; now: {})", key.substr(1),
+      std::string name = key.substr(1);  // a JSON pointer "/section/key"
+      std::replace(name.begin(), name.end(), '/', '.');
+      return fmt::format("the configuration differs at {} (journal: {}; now: {})", name,
                          a.contains(key) ? a.at(key).dump() : "absent", value.dump());
     }
   }
