@@ -643,7 +643,12 @@ int run_linearization_command(const LinearizationCommand& c) {
 
 int run_merge_command(const std::vector<std::string>& directories, const std::string& out_dir, bool json) {
   std::vector<std::filesystem::path> paths(directories.begin(), directories.end());
-  LinearizationStudy study = merge_shards(paths);
+  LinearizationStudy study;
+  try {
+    study = merge_shards(paths);
+  } catch (const std::runtime_error& e) {
+    throw std::invalid_argument(fmt::format("study merge: {}", e.what()));  // the shards given do not fit: bad input
+  }
   finish_study(study, default_jobs(0));
   const std::string plot_problem = write_study(study, out_dir);
   print_result(study, out_dir, plot_problem, json);

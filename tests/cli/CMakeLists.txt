@@ -125,6 +125,36 @@ aero_cli_case(study_solvers ARGS study solvers --tolerances 1e-4,1e-6 --repeats 
 aero_cli_case(study_bad_tolerance ARGS study solvers --tolerances 1e-4,x -o ${out_root}/study_bad_tolerance EXIT 2
   MATCH "--tolerances '1e-4,x': 'x' is not a finite number" OUTDIR study_bad_tolerance)
 
+# study linearization (issue 9): the seed's small-demand sweep gives the envelope on the console
+# (the bisected bound lies between the grid's 8.1 N and 12.3 N; 11.2 N at t_end 3 s) and its files.
+aero_cli_case(study_linearization ARGS study linearization --set scenario.t_end_s=1 --sweep scenario.demand_step_N=1:20:5:log
+  -o ${out_root}/study_linearization EXIT 0
+  MATCH "exponent of max \\|error\\| over the 4 smallest amplitudes: (1\\.9[5-9]|2\\.0[0-4]).*linear model within 5 % for scenario.demand_step_N <= 1[01]\\.[0-9]+ N"
+  OUTDIR study_linearization FILES points.csv points.json summary.json envelope.json base_config.toml relative_error.png)
+aero_cli_case(study_linearization_2d ARGS study linearization --set scenario.t_end_s=1 --sweep vehicle.speed_m_per_s=38,40,42
+  --sweep scenario.demand_step_N=1,20 --json -o ${out_root}/study_linearization_2d EXIT 0
+  MATCH "\"upper_reason\": \"unstable\"" OUTDIR study_linearization_2d
+  FILES points.csv points.json summary.json envelope.json base_config.toml relative_error_map.png)
+aero_cli_case(study_linearization_shard ARGS study linearization --set scenario.t_end_s=0.5 --sweep scenario.demand_step_N=1,2,3
+  --shard 1/2 -o ${out_root}/study_linearization_shard EXIT 0 MATCH "1 point\\(s\\) \\(shard 1/2 of 3\\)"
+  OUTDIR study_linearization_shard FILES points.csv points.json summary.json base_config.toml)
+aero_cli_case(study_linearization_bad_key ARGS study linearization --sweep aero.flap_colour=1,2 -o ${out_root}/study_bad_key
+  EXIT 2 MATCH "--sweep aero.flap_colour=1,2: 'aero.flap_colour' is not a numeric configuration key" OUTDIR study_bad_key)
+aero_cli_case(study_linearization_bad_spec ARGS study linearization --sweep scenario.demand_step_N=0:10:5:log
+  -o ${out_root}/study_bad_spec EXIT 2 MATCH "a log range needs start and stop > 0" OUTDIR study_bad_spec)
+aero_cli_case(study_linearization_bad_point ARGS study linearization --sweep vehicle.speed_m_per_s=40,-3
+  -o ${out_root}/study_bad_point EXIT 2 MATCH "vehicle.speed_m_per_s = -3: must be > 0 m/s" OUTDIR study_bad_point)
+aero_cli_case(study_linearization_bad_shard ARGS study linearization --sweep scenario.demand_step_N=1,2 --shard 2/2
+  -o ${out_root}/study_bad_shard EXIT 2 MATCH "--shard 2/2: expected K/N with 0 <= K < N" OUTDIR study_bad_shard)
+aero_cli_case(study_linearization_bad_metric ARGS study linearization --sweep scenario.demand_step_N=1,2 --metric peak
+  -o ${out_root}/study_bad_metric EXIT 2 MATCH "--metric peak: unknown metric; allowed: relative_error_pct" OUTDIR study_bad_metric)
+aero_cli_case(study_merge_missing ARGS study merge ${out_root}/no_such_shard -o ${out_root}/study_merge_missing EXIT 2
+  MATCH "study merge: cannot read '.*no_such_shard/summary.json'" OUTDIR study_merge_missing)
+# Killed (SIGKILL) and interrupted (SIGINT) studies resume to byte-for-byte the uninterrupted output.
+add_test(NAME cli:study_linearization_resume
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_resume_case.sh ${out_root}/study_resume $<TARGET_FILE:activeaero>)
+set_tests_properties(cli:study_linearization_resume PROPERTIES TIMEOUT 300)
+
 # The high-fidelity plant at a demand far beyond the linear range: it runs to the end, the flap
 # stays inside its stops, and the stop contacts are reported as events.
 aero_cli_case(high_fidelity_300N ARGS simulate -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml
