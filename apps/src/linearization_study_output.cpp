@@ -334,6 +334,10 @@ std::string write_study(const LinearizationStudy& study, const std::filesystem::
   if (plot.empty() && study.spec.shard.whole()) problem = "no plot for a sweep of more than two keys";
   stop_if_interrupted("writing the outputs");  // after it, the renames all finish (see run_simulate)
   files.commit();
+  if (!problem.empty() && !plot.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(directory / plot, ec);  // a previous run's plot would not belong to these points
+  }
   return problem;
 }
 
@@ -519,8 +523,14 @@ class ProgressLine {
               << std::flush;
     shown_ = true;
   }
+  void note(const std::string& text) {
+    if (!enabled_) return;
+    std::cout << "\r  " << text << std::string(30, ' ') << std::flush;
+    shown_ = true;
+  }
   void finish() {
     if (shown_) std::cout << "\r" << std::string(60, ' ') << "\r" << std::flush;
+    shown_ = false;
   }
 
  private:
@@ -628,7 +638,11 @@ int run_linearization_command(const LinearizationCommand& c) {
     return report_stop(fmt::format("after {} of {} points", study.points.size(), configs.size()), journal_path.string(), c);
   }
   try {
-    if (spec.shard.whole()) finish_study(study, jobs);
+    if (spec.shard.whole()) {
+      progress.note("refining the envelope by bisection ...");
+      finish_study(study, jobs);
+      progress.finish();
+    }
     const std::string plot_problem = write_study(study, directory);
     journal.remove();
     print_result(study, c.out_dir, plot_problem, c.json);

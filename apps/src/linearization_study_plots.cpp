@@ -58,6 +58,18 @@ std::vector<double> cell_edges(std::vector<double> v, bool log) {
   return edges;
 }
 
+/// Colour-bar tics 1, 2, 5 per decade over [lo, hi].
+std::string log_tics(double lo, double hi) {
+  std::vector<std::string> tics;
+  for (int e = static_cast<int>(std::floor(std::log10(lo))); e <= static_cast<int>(std::ceil(std::log10(hi))); ++e) {
+    for (const double m : {1.0, 2.0, 5.0}) {
+      const double t = m * std::pow(10.0, e);
+      if (t >= lo && t <= hi) tics.push_back(fmt::format("{:g}", t));
+    }
+  }
+  return fmt::format("{}", fmt::join(tics, ", "));
+}
+
 std::string one_axis_script(const LinearizationStudy& s, const std::string& png) {
   const SweepAxis& a = s.spec.axes.front();
   const bool logx = log_axis(a.values);
@@ -130,7 +142,7 @@ std::string one_axis_script(const LinearizationStudy& s, const std::string& png)
       for (const auto* b : {&e.lower, &e.upper}) {
         if (!b->value) continue;
         script += fmt::format("set arrow from {0}, graph 0 to {0}, graph 1 nohead dt 3 lw 2 lc rgb '#8e44ad'\n"
-                              "set label \"envelope bound\\n{0:.4g} {1}\\n({2})\" at {0}, graph 0.9 offset 0.8,0 "
+                              "set label \"envelope bound\\n{0:.4g} {1}\\n({2})\" at {0}, graph 0.45 offset 0.8,0 "
                               "font ',10' tc rgb '#8e44ad'\n",
                               *b->value, e.unit, b->reason == "unstable" ? "loop unstable" : "error > threshold");
       }
@@ -164,6 +176,7 @@ std::string two_axis_script(const LinearizationStudy& s, const std::string& png)
   lo = std::min(lo, s.spec.threshold_pct / 2.0);
   hi = std::max(hi, s.spec.threshold_pct * 2.0);
   std::string cells, hatch, failed, grid;
+  bool any_inside = false;
   // Contour data: log10 of the metric on the grid; failed points count as far outside (10⁶ %).
   for (std::size_t i = 0; i < ax.values.size(); ++i) {
     for (std::size_t j = 0; j < ay.values.size(); ++j) {
@@ -174,6 +187,7 @@ std::string two_axis_script(const LinearizationStudy& s, const std::string& png)
       const std::string box = fmt::format("{} {} {} {} {} {}", ax.values[i], ay.values[j], ex[ri], ex[ri + 1], ey[rj],
                                           ey[rj + 1]);
       const bool has_metric = std::isfinite(m) && m > 0.0;
+      any_inside = any_inside || (p.status == PointStatus::kOk && std::isfinite(m) && m <= s.spec.threshold_pct);
       if (p.status == PointStatus::kOk || (p.status == PointStatus::kLinearUnstable && has_metric)) {
         cells += fmt::format("{} {}\n", box, has_metric ? std::clamp(m, lo, hi) : lo);
       }
@@ -191,13 +205,16 @@ std::string two_axis_script(const LinearizationStudy& s, const std::string& png)
       "$grid << EOD\n{}EOD\n"
       "set contour base\nset cntrparam linear\nset cntrparam levels discrete {}\nunset surface\n"
       "set table $contour\nsplot $grid using 1:2:3 with lines notitle\nunset table\nunset contour\n"
-      "set title \"{}\\ncolour: {} (log scale); the threshold contour {:g} %\" font ',12'\n"
+      "set title \"{}\\ncolour: {} (log scale); {} {:g} %\" font ',12'\n"
       "set xlabel '{}'\nset ylabel '{}'\nset cblabel '{}'\n"
-      "set logscale cb\nset cbrange [{}:{}]\nset format cb '%g'\nset palette defined (0 '#1a9850', 1 '#fee08b', 2 '#d73027')\n"
+      "set logscale cb\nset cbrange [{}:{}]\nset format cb '%g'\n"
+      "set cbtics ({})\nset palette defined (0 '#1a9850', 1 '#fee08b', 2 '#d73027')\n"
       "set key at screen 0.5, screen 0.01 center bottom horizontal box\nset bmargin 7\nset grid front lc rgb '#888888'\n"
       "set xrange [{}:{}]\nset yrange [{}:{}]\n",
-      png, grid, std::log10(s.spec.threshold_pct), title_of(s), s.spec.metric, s.spec.threshold_pct, label_of(ax),
-      label_of(ay), metric_label(s.spec, s.closed_loop), lo, hi, ex.front(), ex.back(), ey.front(), ey.back());
+      png, grid, std::log10(s.spec.threshold_pct), title_of(s), s.spec.metric,
+      any_inside ? "black line: the threshold contour" : "no point of the grid is within the threshold", s.spec.threshold_pct, label_of(ax),
+      label_of(ay), metric_label(s.spec, s.closed_loop), lo, hi, log_tics(lo, hi), ex.front(), ex.back(), ey.front(),
+      ey.back());
   if (logx) script += "set logscale x\nset format x '%g'\n";
   if (logy) script += "set logscale y\nset format y '%g'\n";
   std::string plots;
@@ -217,6 +234,10 @@ std::string two_axis_script(const LinearizationStudy& s, const std::string& png)
   }
   add(fmt::format("$contour using 1:2 with lines lw 3 lc rgb '#000000' title 'threshold {:g} %'", s.spec.threshold_pct));
   add("$grid using 1:2 with points pt 7 ps 0.5 lc rgb '#222222' title 'grid points'");
+  if (s.envelope && s.envelope->axes.size() == 2) {
+    script += fmt::format("$base << EOD\n{} {}\nEOD\n", s.envelope->axes[0].base, s.envelope->axes[1].base);
+    add("$base using 1:2 with points pt 6 ps 3 lw 3 lc rgb '#000000' title 'base point (envelope walks start here)'");
+  }
   return script + "plot " + plots + "\n";
 }
 
