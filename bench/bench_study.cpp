@@ -18,9 +18,9 @@ void BM_StudyLinearization(benchmark::State& state, int points, int jobs) {
   const app::Config base = app::load_config(std::nullopt, {});
   app::StudySpec spec;
   spec.axes.push_back(app::parse_sweep("scenario.demand_step_N=1:100:" + std::to_string(points) + ":log"));
-  const auto configs = app::study_point_configs(base, spec);
+  const std::vector<std::size_t> grid = app::study_points(base, spec);
   for (auto _ : state) {
-    const std::vector<app::StudyPoint> result = app::run_points(configs, spec, {}, jobs);
+    const std::vector<app::StudyPoint> result = app::run_points(base, spec, grid, {}, jobs);
     benchmark::DoNotOptimize(result.back().max_abs_error_N);
   }
   state.counters["points_per_s"] =

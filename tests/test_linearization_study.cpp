@@ -33,7 +33,7 @@ LinearizationStudy run_study(const std::vector<std::string>& sweeps, int jobs, c
   for (const std::string& s : sweeps) study.spec.axes.push_back(parse_sweep(s));
   study.spec.shard = shard;
   study.closed_loop = study.base.controller.type != ControllerType::kNone;
-  study.points = run_points(study_point_configs(study.base, study.spec), study.spec, {}, jobs);
+  study.points = run_points(study.base, study.spec, study_points(study.base, study.spec), {}, jobs);
   return study;
 }
 
@@ -74,7 +74,7 @@ TEST_CASE("sweep specs: lists, linear and log ranges, grid order and shards", "[
   // A value the configuration refuses is an error before anything runs, naming the key.
   StudySpec bad;
   bad.axes = {parse_sweep("vehicle.speed_m_per_s=30,-5")};
-  CHECK_THROWS_WITH(study_point_configs(load_config(std::nullopt, {}), bad),
+  CHECK_THROWS_WITH(study_points(load_config(std::nullopt, {}), bad),
                     Catch::Contains("vehicle.speed_m_per_s") && Catch::Contains("must be > 0"));
 }
 

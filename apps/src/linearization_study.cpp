@@ -343,7 +343,7 @@ StudyPoint evaluate_point(const Config& config, std::size_t index, const std::ve
   return evaluate_with(config, index, values, nullptr);
 }
 
-std::vector<std::pair<std::size_t, Config>> study_point_configs(const Config& base, const StudySpec& spec) {
+std::vector<std::size_t> study_points(const Config& base, const StudySpec& spec) {
   if (spec.axes.empty()) throw std::invalid_argument("study linearization needs at least one --sweep KEY=SPEC");
   for (std::size_t a = 0; a < spec.axes.size(); ++a) {
     for (std::size_t b = 0; b < a; ++b) {
@@ -368,33 +368,36 @@ std::vector<std::pair<std::size_t, Config>> study_point_configs(const Config& ba
                                             spec.metric));
   }
   const std::size_t n = grid_size(spec.axes);
-  std::vector<std::pair<std::size_t, Config>> configs;
+  std::vector<std::size_t> points;
   for (std::size_t i = 0; i < n; ++i) {
-    if (spec.shard.holds(i)) configs.emplace_back(i, point_config(base, spec.axes, grid_values(spec.axes, i)));
+    if (!spec.shard.holds(i)) continue;
+    (void)point_config(base, spec.axes, grid_values(spec.axes, i));  // throws for a bad value
+    points.push_back(i);
   }
-  return configs;
+  return points;
 }
 
-std::vector<StudyPoint> run_points(const std::vector<std::pair<std::size_t, Config>>& configs, const StudySpec& spec,
+std::vector<StudyPoint> run_points(const Config& base, const StudySpec& spec, const std::vector<std::size_t>& grid,
                                    std::vector<StudyPoint> done, int jobs, const StudyCallbacks& callbacks) {
   std::map<std::size_t, StudyPoint> finished;
   for (StudyPoint& p : done) finished.emplace(p.index, std::move(p));
   std::vector<std::size_t> todo;
-  for (std::size_t k = 0; k < configs.size(); ++k) {
-    if (finished.count(configs[k].first) == 0) todo.push_back(k);
+  for (const std::size_t index : grid) {
+    if (finished.count(index) == 0) todo.push_back(index);
   }
   std::vector<std::optional<StudyPoint>> results(todo.size());
   SetupCache cache;
   std::mutex report_mutex;
   std::size_t count = finished.size();
   parallel_for(todo.size(), jobs, [] { return interrupt_requested() != 0; }, [&](std::size_t k) {
-    const auto& [index, config] = configs[todo[k]];
+    const std::size_t index = todo[k];
     try {
-      StudyPoint p = evaluate_with(config, index, grid_values(spec.axes, index), &cache);
+      const std::vector<double> values = grid_values(spec.axes, index);
+      StudyPoint p = evaluate_with(point_config(base, spec.axes, values), index, values, &cache);
       const std::lock_guard<std::mutex> lock(report_mutex);
       if (callbacks.finished) callbacks.finished(p);
       ++count;
-      if (callbacks.progress) callbacks.progress(count, configs.size());
+      if (callbacks.progress) callbacks.progress(count, grid.size());
       results[k] = std::move(p);
     } catch (const Interrupted&) {
       // The point in flight is dropped; the caller sees interrupt_requested().

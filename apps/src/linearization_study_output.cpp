@@ -334,9 +334,12 @@ std::string write_study(const LinearizationStudy& study, const std::filesystem::
   if (plot.empty() && study.spec.shard.whole()) problem = "no plot for a sweep of more than two keys";
   stop_if_interrupted("writing the outputs");  // after it, the renames all finish (see run_simulate)
   files.commit();
-  if (!problem.empty() && !plot.empty()) {
+  // A previous study's files that this one does not write (its envelope or plot, a plot that
+  // failed now) would not belong to these points.
+  for (const char* name : {"envelope.json", "relative_error.png", "relative_error_map.png"}) {
+    const bool written = (name == std::string("envelope.json") && study.envelope) || (name == plot && problem.empty());
     std::error_code ec;
-    std::filesystem::remove(directory / plot, ec);  // a previous run's plot would not belong to these points
+    if (!written) std::filesystem::remove(directory / name, ec);
   }
   return problem;
 }
@@ -541,7 +544,6 @@ class ProgressLine {
 
 /// Reads the finished points of a journal for this study; refuses a journal of another study.
 std::vector<StudyPoint> resume_points(const std::filesystem::path& path, const nlohmann::json& identity,
-                                      const std::vector<std::pair<std::size_t, Config>>& configs,
                                       const StudySpec& spec) {
   const JournalContents contents = read_journal(path);
   const nlohmann::json journal_study = contents.header.value("study", nlohmann::json());
@@ -553,8 +555,7 @@ std::vector<StudyPoint> resume_points(const std::filesystem::path& path, const n
   std::map<std::size_t, StudyPoint> points;
   for (const nlohmann::json& record : contents.records) {
     StudyPoint p = point_from_json(record, spec.axes);
-    const bool known = std::any_of(configs.begin(), configs.end(), [&p](const auto& c) { return c.first == p.index; });
-    if (!known) throw std::runtime_error(fmt::format("'{}': point {} is not in this study", path.string(), p.index));
+    if (p.index >= grid_size(spec.axes) || !spec.shard.holds(p.index)) throw std::runtime_error(fmt::format("'{}': point {} is not in this study", path.string(), p.index));
     points.emplace(p.index, std::move(p));
   }
   std::vector<StudyPoint> out;
@@ -598,7 +599,7 @@ int run_linearization_command(const LinearizationCommand& c) {
   if (!c.shard.empty()) spec.shard = parse_shard(c.shard);
   const int jobs = default_jobs(c.jobs);
   if (c.out_dir.empty()) throw std::invalid_argument("study linearization needs -o DIR");
-  const std::vector<std::pair<std::size_t, Config>> configs = study_point_configs(base, spec);
+  const std::vector<std::size_t> points = study_points(base, spec);
 
   const std::filesystem::path directory(c.out_dir);
   const std::filesystem::path journal_path = directory / "journal.jsonl";
@@ -613,13 +614,13 @@ int run_linearization_command(const LinearizationCommand& c) {
   if (std::filesystem::exists(directory) && !std::filesystem::is_directory(directory)) {
     throw std::invalid_argument(fmt::format("-o {}: exists and is not a directory", c.out_dir));
   }
-  if (have_journal) done = resume_points(journal_path, identity, configs, spec);
+  if (have_journal) done = resume_points(journal_path, identity, spec);
   std::filesystem::create_directories(directory);
   StudyJournal journal(journal_path, nlohmann::json{{"journal", "activeaero study linearization"}, {"study", identity}},
                        have_journal);
   const std::size_t resumed = done.size();
   if (c.resume && !c.json) {
-    std::cout << (have_journal ? fmt::format("Resuming: {} of {} points already done ({})\n", resumed, configs.size(),
+    std::cout << (have_journal ? fmt::format("Resuming: {} of {} points already done ({})\n", resumed, points.size(),
                                              journal_path.string())
                                : fmt::format("No journal in {}: starting from the first point\n", c.out_dir));
   }
@@ -632,10 +633,10 @@ int run_linearization_command(const LinearizationCommand& c) {
   study.spec = spec;
   study.base = base;
   study.closed_loop = base.controller.type != ControllerType::kNone;
-  study.points = run_points(configs, spec, std::move(done), jobs, callbacks);
+  study.points = run_points(base, spec, points, std::move(done), jobs, callbacks);
   progress.finish();
   if (interrupt_requested() != 0) {
-    return report_stop(fmt::format("after {} of {} points", study.points.size(), configs.size()), journal_path.string(), c);
+    return report_stop(fmt::format("after {} of {} points", study.points.size(), points.size()), journal_path.string(), c);
   }
   try {
     if (spec.shard.whole()) {
@@ -647,10 +648,10 @@ int run_linearization_command(const LinearizationCommand& c) {
     journal.remove();
     print_result(study, c.out_dir, plot_problem, c.json);
   } catch (const Interrupted&) {
-    return report_stop(fmt::format("while refining the envelope (all {} points are done)", configs.size()),
+    return report_stop(fmt::format("while refining the envelope (all {} points are done)", points.size()),
                        journal_path.string(), c);
   } catch (const RunInterrupted& e) {
-    return report_stop(fmt::format("{} (all {} points are done)", e.what(), configs.size()), journal_path.string(), c);
+    return report_stop(fmt::format("{} (all {} points are done)", e.what(), points.size()), journal_path.string(), c);
   }
   return 0;
 }

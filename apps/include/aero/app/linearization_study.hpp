@@ -140,21 +140,21 @@ struct StudyCallbacks {
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
-/// Validates the spec against `base` and returns every point's configuration (grid order, this
-/// shard's points only, with their point numbers): a bad point value is a ConfigError before
-/// anything runs; a bad threshold or metric std::invalid_argument.
-[[nodiscard]] std::vector<std::pair<std::size_t, Config>> study_point_configs(const Config& base, const StudySpec& spec);
+/// Validates the spec and every point's configuration against `base` (a bad point value is a
+/// ConfigError before anything runs; a bad threshold or metric std::invalid_argument) and returns
+/// the point numbers of this shard, in grid order.
+[[nodiscard]] std::vector<std::size_t> study_points(const Config& base, const StudySpec& spec);
 
 /// Evaluates one point (never throws for a failing point: the status says what failed; throws
 /// aero::Interrupted when a stop was requested).
 [[nodiscard]] StudyPoint evaluate_point(const Config& config, std::size_t index, const std::vector<double>& values);
 
-/// Runs the points of `configs` that `done` does not already hold, on `jobs` threads, and
-/// returns all of them by point number. Results do not depend on `jobs`. Stops early, returning
-/// what finished, when interrupt_requested() (the caller checks it).
-[[nodiscard]] std::vector<StudyPoint> run_points(const std::vector<std::pair<std::size_t, Config>>& configs,
-                                                 const StudySpec& spec, std::vector<StudyPoint> done, int jobs,
-                                                 const StudyCallbacks& callbacks = {});
+/// Runs the grid points `points` (point_config(base, …) each) that `done` does not already hold,
+/// on `jobs` threads, and returns all of them by point number. Results do not depend on `jobs`.
+/// Stops early, returning what finished, when interrupt_requested() (the caller checks it).
+[[nodiscard]] std::vector<StudyPoint> run_points(const Config& base, const StudySpec& spec,
+                                                 const std::vector<std::size_t>& points, std::vector<StudyPoint> done,
+                                                 int jobs, const StudyCallbacks& callbacks = {});
 
 /// Completes a study of the whole grid: envelope (bisection, `jobs` threads) and exponent.
 void finish_study(LinearizationStudy& study, int jobs);
