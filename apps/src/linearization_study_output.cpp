@@ -563,6 +563,23 @@ std::vector<StudyPoint> resume_points(const std::filesystem::path& path, const n
   return out;
 }
 
+/// The points an unfinished study in -o DIR already finished (none without a journal). Refuses a
+/// journal without --resume, a journal of another study, and a DIR that is a file.
+std::vector<StudyPoint> previous_points(const LinearizationCommand& c, const std::filesystem::path& journal_path,
+                                        const nlohmann::json& identity, const StudySpec& spec) {
+  const std::filesystem::path directory(c.out_dir);
+  if (std::filesystem::exists(directory) && !std::filesystem::is_directory(directory)) {
+    throw std::invalid_argument(fmt::format("-o {}: exists and is not a directory", c.out_dir));
+  }
+  if (!std::filesystem::exists(journal_path)) return {};
+  if (!c.resume) {
+    throw std::invalid_argument(fmt::format("-o {}: '{}' holds an unfinished study; add --resume to finish it, or "
+                                            "remove the journal to start again",
+                                            c.out_dir, journal_path.string()));
+  }
+  return resume_points(journal_path, identity, spec);
+}
+
 int report_stop(const std::string& where, const std::string& journal, const LinearizationCommand& c) {
   const int signal_number = interrupt_requested();
   std::cerr << fmt::format("activeaero: {} received, stopped {}; the finished points are kept in {}; to finish the "
@@ -604,17 +621,8 @@ int run_linearization_command(const LinearizationCommand& c) {
   const std::filesystem::path directory(c.out_dir);
   const std::filesystem::path journal_path = directory / "journal.jsonl";
   const nlohmann::json identity = study_identity(base, spec);
-  std::vector<StudyPoint> done;
   const bool have_journal = std::filesystem::exists(journal_path);
-  if (have_journal && !c.resume) {
-    throw std::invalid_argument(fmt::format("-o {}: '{}' holds an unfinished study; add --resume to finish it, or "
-                                            "remove the journal to start again",
-                                            c.out_dir, journal_path.string()));
-  }
-  if (std::filesystem::exists(directory) && !std::filesystem::is_directory(directory)) {
-    throw std::invalid_argument(fmt::format("-o {}: exists and is not a directory", c.out_dir));
-  }
-  if (have_journal) done = resume_points(journal_path, identity, spec);
+  std::vector<StudyPoint> done = previous_points(c, journal_path, identity, spec);
   std::filesystem::create_directories(directory);
   StudyJournal journal(journal_path, nlohmann::json{{"journal", "activeaero study linearization"}, {"study", identity}},
                        have_journal);
