@@ -70,6 +70,49 @@ std::string log_tics(double lo, double hi) {
   return fmt::format("{}", fmt::join(tics, ", "));
 }
 
+/// The fitted small-amplitude power law through the fitted points (relative error ∝ a^(p − 1)).
+void append_fit(const LinearizationStudy& s, std::string& script, std::string& plots) {
+  if (!s.small_amplitude_exponent || s.small_amplitude_points.empty()) return;
+  {
+    // The fitted power law through the fitted points: metric ∝ a^(p − 1) for the relative error.
+    double sum = 0.0;
+    double a_min = std::numeric_limits<double>::infinity(), a_max = 0.0;
+    const double slope = *s.small_amplitude_exponent - 1.0;
+    int n = 0;
+    for (const StudyPoint& p : s.points) {
+      if (std::find(s.small_amplitude_points.begin(), s.small_amplitude_points.end(), p.index) ==
+          s.small_amplitude_points.end()) continue;
+      const double amplitude = std::abs(p.values[0]);
+      if (!(p.relative_error_pct > 0.0)) continue;
+      sum += std::log(p.relative_error_pct) - slope * std::log(amplitude);
+      a_min = std::min(a_min, amplitude);
+      a_max = std::max(a_max, amplitude);
+      ++n;
+    }
+    if (n > 0) {
+      script += fmt::format("fit_c = {}\nfit_p = {}\n", std::exp(sum / n), slope);
+      plots += fmt::format(", [{}:{}] fit_c * x**fit_p with lines lw 3 lc rgb '#27ae60' title 'fit over the {} smallest "
+                           "amplitudes: |e| ~ a^{:.3f}, relative error ~ a^{:.3f}'",
+                           a_min / 1.5, a_max * 4.0, n, *s.small_amplitude_exponent, slope);
+    }
+  }
+}
+
+/// A dotted vertical line and a label at each envelope bound.
+void append_envelope_marks(const LinearizationStudy& s, std::string& script) {
+  if (s.envelope) {
+    for (const EnvelopeAxis& e : s.envelope->axes) {
+      for (const auto* b : {&e.lower, &e.upper}) {
+        if (!b->value) continue;
+        script += fmt::format("set arrow from {0}, graph 0 to {0}, graph 1 nohead dt 3 lw 2 lc rgb '#8e44ad'\n"
+                              "set label \"envelope bound\\n{0:.4g} {1}\\n({2})\" at {0}, graph 0.45 offset 0.8,0 "
+                              "font ',10' tc rgb '#8e44ad'\n",
+                              *b->value, e.unit, b->reason == "unstable" ? "loop unstable" : "error > threshold");
+      }
+    }
+  }
+}
+
 std::string one_axis_script(const LinearizationStudy& s, const std::string& png) {
   const SweepAxis& a = s.spec.axes.front();
   const bool logx = log_axis(a.values);
@@ -114,40 +157,8 @@ std::string one_axis_script(const LinearizationStudy& s, const std::string& png)
     script += "$failed << EOD\n" + failed + "EOD\n";
     plots += ", $failed using 1:2 with points pt 2 ps 2.2 lw 2 lc rgb '#c0392b' title 'nonlinear diverged / failed (off scale)'";
   }
-  if (s.small_amplitude_exponent && !s.small_amplitude_points.empty()) {
-    // The fitted power law through the fitted points: metric ∝ a^(p − 1) for the relative error.
-    double sum = 0.0;
-    double a_min = std::numeric_limits<double>::infinity(), a_max = 0.0;
-    const double slope = *s.small_amplitude_exponent - 1.0;
-    int n = 0;
-    for (const StudyPoint& p : s.points) {
-      if (std::find(s.small_amplitude_points.begin(), s.small_amplitude_points.end(), p.index) ==
-          s.small_amplitude_points.end()) continue;
-      const double amplitude = std::abs(p.values[0]);
-      if (!(p.relative_error_pct > 0.0)) continue;
-      sum += std::log(p.relative_error_pct) - slope * std::log(amplitude);
-      a_min = std::min(a_min, amplitude);
-      a_max = std::max(a_max, amplitude);
-      ++n;
-    }
-    if (n > 0 && s.spec.metric == "relative_error_pct" && logx && logy) {
-      script += fmt::format("fit_c = {}\nfit_p = {}\n", std::exp(sum / n), slope);
-      plots += fmt::format(", [{}:{}] fit_c * x**fit_p with lines lw 3 lc rgb '#27ae60' title 'fit over the {} smallest "
-                           "amplitudes: |e| ~ a^{:.3f}, relative error ~ a^{:.3f}'",
-                           a_min / 1.5, a_max * 4.0, n, *s.small_amplitude_exponent, slope);
-    }
-  }
-  if (s.envelope) {
-    for (const EnvelopeAxis& e : s.envelope->axes) {
-      for (const auto* b : {&e.lower, &e.upper}) {
-        if (!b->value) continue;
-        script += fmt::format("set arrow from {0}, graph 0 to {0}, graph 1 nohead dt 3 lw 2 lc rgb '#8e44ad'\n"
-                              "set label \"envelope bound\\n{0:.4g} {1}\\n({2})\" at {0}, graph 0.45 offset 0.8,0 "
-                              "font ',10' tc rgb '#8e44ad'\n",
-                              *b->value, e.unit, b->reason == "unstable" ? "loop unstable" : "error > threshold");
-      }
-    }
-  }
+  if (s.spec.metric == "relative_error_pct" && logx && logy) append_fit(s, script, plots);
+  append_envelope_marks(s, script);
   if (s.small_amplitude_exponent) {
     script += fmt::format("set label 'small-amplitude exponent of max|e|: {:.3f} (2 for a smooth plant)' at graph 0.98, "
                           "graph 0.04 right font ',11' front\n",
