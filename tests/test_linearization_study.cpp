@@ -25,6 +25,8 @@ namespace {
 
 /// Short runs keep the suite fast: 1 s covers the report design's 0.6 s settling.
 const std::vector<std::string> kShort = {"scenario.t_end_s=1.0"};
+/// Shorter still where only equality between runs is checked, not a number.
+const std::vector<std::string> kShorter = {"scenario.t_end_s=0.4"};
 
 LinearizationStudy run_study(const std::vector<std::string>& sweeps, int jobs, const std::vector<std::string>& sets = kShort,
                              Shard shard = {}) {
@@ -150,10 +152,10 @@ TEST_CASE("each point's linearisation matches the seed's closed form", "[lineari
 
 TEST_CASE("results are bit-identical for 1, 2 and 4 threads", "[linearization-study]") {
   const std::vector<std::string> sweeps = {"vehicle.speed_m_per_s=35,40,45", "scenario.demand_step_N=1,20"};
-  LinearizationStudy one = run_study(sweeps, 1);
+  LinearizationStudy one = run_study(sweeps, 1, kShorter);
   finish_study(one, 1);
   for (const int jobs : {2, 4}) {
-    LinearizationStudy many = run_study(sweeps, jobs);
+    LinearizationStudy many = run_study(sweeps, jobs, kShorter);
     finish_study(many, jobs);
     CHECK(points_csv(many) == points_csv(one));
     CHECK(points_json(many).dump() == points_json(one).dump());
@@ -181,14 +183,14 @@ TEST_CASE("the envelope bound is bisected to its tolerance", "[linearization-stu
 
 TEST_CASE("shards merged give byte-for-byte the unsharded output", "[linearization-study]") {
   const std::vector<std::string> sweeps = {"vehicle.speed_m_per_s=36:44:3", "scenario.demand_step_N=1,20"};
-  LinearizationStudy whole = run_study(sweeps, 2);
+  LinearizationStudy whole = run_study(sweeps, 2, kShorter);
   finish_study(whole, 2);
   const fs::path reference = fresh_dir("whole");
   (void)write_study(whole, reference);
   std::vector<fs::path> shards;
   for (int k = 0; k < 3; ++k) {
     shards.push_back(fresh_dir("shard" + std::to_string(k)));
-    (void)write_study(run_study(sweeps, 1, kShort, {k, 3}), shards.back());
+    (void)write_study(run_study(sweeps, 1, kShorter, {k, 3}), shards.back());
   }
   LinearizationStudy merged = merge_shards({shards[2], shards[0], shards[1]});
   finish_study(merged, 2);
