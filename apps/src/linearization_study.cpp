@@ -394,8 +394,8 @@ std::vector<StudyPoint> run_points(const Config& base, const StudySpec& spec, co
     try {
       const std::vector<double> values = grid_values(spec.axes, index);
       StudyPoint p = evaluate_with(point_config(base, spec.axes, values), index, values, &cache);
+      if (callbacks.finished) callbacks.finished(p);  // journaled (thread-safe) before it counts as done
       const std::lock_guard<std::mutex> lock(report_mutex);
-      if (callbacks.finished) callbacks.finished(p);
       ++count;
       if (callbacks.progress) callbacks.progress(count, grid.size());
       results[k] = std::move(p);

@@ -65,7 +65,11 @@ StudyJournal::~StudyJournal() {
 }
 
 void StudyJournal::write_line(const std::string& text) {
-  const std::string line = text + "\n";
+  write_all(text + "\n");
+  sync();
+}
+
+void StudyJournal::write_all(const std::string& line) {
   std::size_t done = 0;
   while (done < line.size()) {
     const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
@@ -73,15 +77,23 @@ void StudyJournal::write_line(const std::string& text) {
     if (n < 0) throw std::runtime_error(fmt::format("cannot write the study journal '{}': {}", path_.string(), std::strerror(errno)));
     done += static_cast<std::size_t>(n);
   }
-  if (::fsync(fd_) != 0) {
-    throw std::runtime_error(fmt::format("cannot fsync the study journal '{}': {}", path_.string(), std::strerror(errno)));
-  }
 }
 
 void StudyJournal::append(const nlohmann::json& record) {
-  const std::string text = record.dump();
-  const std::lock_guard<std::mutex> lock(mutex_);
-  write_line(text);
+  const std::string text = record.dump() + "\n";
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    write_all(text);
+  }
+  // Outside the lock, so one thread's fsync does not hold up another's write; when it returns,
+  // this line (and any written before it) is on disk.
+  sync();
+}
+
+void StudyJournal::sync() {
+  if (::fsync(fd_) != 0) {
+    throw std::runtime_error(fmt::format("cannot fsync the study journal '{}': {}", path_.string(), std::strerror(errno)));
+  }
 }
 
 void StudyJournal::remove() {

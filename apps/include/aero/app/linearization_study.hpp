@@ -136,7 +136,7 @@ struct LinearizationStudy {
 
 /// Progress and journaling hooks of run_points (both may be empty).
 struct StudyCallbacks {
-  std::function<void(const StudyPoint&)> finished;   ///< After each point (any thread; serialised).
+  std::function<void(const StudyPoint&)> finished;   ///< After each point, from its worker thread (must be thread-safe).
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
 

@@ -26,7 +26,8 @@ struct JournalContents {
 /// Throws std::runtime_error naming the file and line of a corrupt entry.
 [[nodiscard]] JournalContents read_journal(const std::filesystem::path& path);
 
-/// An open journal for appending; thread-safe (one mutex around each write + fsync).
+/// An open journal for appending; thread-safe (one mutex around each line's write; the fsync
+/// after it outside the lock).
 class StudyJournal {
  public:
   /// Creates `path` with `header` as its first line (truncating any old file), or, with
@@ -43,7 +44,9 @@ class StudyJournal {
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
 
  private:
-  void write_line(const std::string& line);
+  void write_line(const std::string& line);  ///< write_all + sync.
+  void write_all(const std::string& bytes);
+  void sync();
   std::filesystem::path path_;
   int fd_{-1};
   std::mutex mutex_;
