@@ -15,6 +15,11 @@ add_library(aero_app
   src/lti_analysis.cpp
   src/lti_plots.cpp
   src/analyze.cpp
+  src/sweep_spec.cpp
+  src/study_journal.cpp
+  src/linearization_study.cpp
+  src/linearization_study_output.cpp
+  src/linearization_study_plots.cpp
 )
 add_library(aero::app ALIAS aero_app)
 target_include_directories(aero_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
