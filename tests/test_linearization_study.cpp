@@ -1,11 +1,13 @@
 // study linearization (apps/linearization_study.hpp): the study's self-checks against theory and
 // against independent computations, thread-count and shard independence, journal round trips.
+#include "aero/app/analyze.hpp"
 #include "aero/app/config.hpp"
 #include "aero/app/linearization_study.hpp"
 #include "aero/app/scenario.hpp"
 #include "aero/app/study_journal.hpp"
 #include "aero/core/closed_loop.hpp"
 #include "aero/core/controllers.hpp"
+#include "aero/core/root_locus.hpp"
 #include "aero/models/seed_plant.hpp"
 
 #include <catch2/catch.hpp>
@@ -233,12 +235,40 @@ TEST_CASE("points round-trip through the journal exactly", "[linearization-study
   fs::remove_all(dir);
 }
 
-TEST_CASE("point_diverged: the flap leaving its physical range, not a solver failure inside it", "[linearization-study]") {
-  const ActuatorConfig actuator;  // range [0, pi/2]
-  CHECK(point_diverged(actuator, 0.7, 0.9, "").empty());
-  CHECK_THAT(point_diverged(actuator, 0.7, 2.0, ""), Catch::Contains("flap angle reached 2 rad"));
-  CHECK_THAT(point_diverged(actuator, -0.1, 0.9, ""), Catch::Contains("outside its physical range"));
-  CHECK(point_diverged(actuator, 0.7, 0.9, "CV_TOO_MUCH_WORK").empty());
-  CHECK_THAT(point_diverged(actuator, 0.7, std::numeric_limits<double>::infinity(), "CV_CONV_FAILURE"),
-             Catch::Contains("the solver then stopped: CV_CONV_FAILURE"));
+TEST_CASE("point_diverged: a diverging range warning, not a solver failure inside the range", "[linearization-study]") {
+  // The warnings of the seed's flap path against the vehicle's rules (models::physical_ranges):
+  // the monitors decide, the study only words the status.
+  const Config config;  // hard stops off: the flap's travel [0, pi/2] is a diverging rule
+  const std::vector<RangeRule> rules = scenario_ranges(config);
+  const std::vector<SignalInfo> signals{{"alpha", "rad"}, {"motor_current", "A"}};
+  const std::vector<double> t{0.0, 0.1, 0.2};
+  const std::vector<RangeWarning> inside = check_ranges(rules, signals, t, {{0.7, 0.8, 0.9}, {0.0, 0.0, 0.0}});
+  CHECK(point_diverged(inside, "").empty());
+  CHECK(point_diverged(inside, "CV_TOO_MUCH_WORK").empty());  // a solver failure inside the range
+  const std::vector<RangeWarning> past = check_ranges(rules, signals, t, {{0.7, 2.0, 0.9}, {0.0, 0.0, 0.0}});
+  CHECK_THAT(point_diverged(past, ""), Catch::Contains("flap angle (alpha_rad) = 2 rad at t = 0.1 s"));
+  CHECK_THAT(point_diverged(past, "CV_CONV_FAILURE"), Catch::Contains("the solver then stopped: CV_CONV_FAILURE"));
+  // A hardware-limit warning (the drive's current) does not make the point diverged.
+  const std::vector<RangeWarning> current = check_ranges(rules, signals, t, {{0.7, 0.8, 0.9}, {0.0, 99.0, 0.0}});
+  REQUIRE(current.size() == 1);
+  CHECK(point_diverged(current, "").empty());
+}
+
+TEST_CASE("a point's margins are those of the loop linearised there", "[linearization-study]") {
+  // Independent of the frequency-domain crossings: the gain margin of L = K·(L/K) is the top of the
+  // stable interval of K (the root locus's imaginary-axis crossing) over the configured K.
+  Config config;
+  config.scenario.t_end_s = 0.2;
+  config.plant.base.speed_m_per_s = 38.0;  // away from the base point: a re-trimmed, re-linearised loop
+  const StudyPoint p = evaluate_point(config, 0, {38.0});
+  const ConfiguredLoop loop = configured_loop(config);
+  const std::vector<GainInterval> stable = stable_gain_intervals(loop.loop_per_gain, 0.0);
+  REQUIRE(stable.size() == 1);
+  CHECK_THAT(p.linear_gain_margin, Catch::Matchers::WithinRel(stable.front().high / config.controller.gain, 1e-9));
+  CHECK(std::isfinite(p.linear_phase_margin_deg));
+  CHECK(p.linear_delay_margin_s > 0.0);
+
+  config.controller.type = ControllerType::kNone;  // open loop: no loop, no margins
+  const StudyPoint open = evaluate_point(config, 0, {38.0});
+  CHECK(std::isnan(open.linear_gain_margin));
 }

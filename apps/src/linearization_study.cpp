@@ -4,6 +4,7 @@
 
 #include "aero/app/interrupt.hpp"
 #include "aero/app/scenario.hpp"
+#include "aero/core/frequency_response.hpp"
 #include "aero/core/integrator.hpp"
 #include "aero/core/ode_system.hpp"
 #include "aero/models/seed_plant.hpp"
@@ -149,6 +150,19 @@ double coefficient_difference(const std::vector<double>& a, const std::vector<do
   return scale > 0.0 ? diff / scale : diff;
 }
 
+/// Closed loop: the worst margins of L = H·C(s)·G(s) linearised at this point's trim.
+void set_margins(const ScenarioSetup& setup, StudyPoint& p) {
+  if (!setup.closed_loop || !setup.controller) return;
+  const TransferFunction plant =
+      setup.linearization.system.to_transfer_function(models::vehicle::kTractionDelta, models::vehicle::kTorqueCommand);
+  TransferFunction loop = series(*setup.controller, plant);
+  for (double& c : loop.num) c *= setup.feedback_gain;
+  const LoopMargins m = loop_margins(loop);
+  p.linear_gain_margin = m.gain_margin;
+  p.linear_phase_margin_deg = m.phase_margin_deg;
+  p.linear_delay_margin_s = m.delay_margin_s;
+}
+
 /// Seed plant: the numerical linearisation's G(s) against the closed form (models/seed_plant.hpp).
 double closed_form_difference(const Config& config, const ScenarioSetup& setup) {
   if (!models::is_seed_equivalent(config.plant)) return kNaN;
@@ -159,32 +173,40 @@ double closed_form_difference(const Config& config, const ScenarioSetup& setup) 
   return std::max(coefficient_difference(numerical.num, exact.num), coefficient_difference(numerical.den, exact.den));
 }
 
-/// The flap angle of `scenario` at the state where its integration stopped (NaN if unknown).
-double alpha_at(const ScenarioProblem& scenario, const IntegrationFailure& failure) {
-  if (failure.x.size() != scenario.x0.size()) return kNaN;
-  if (!failure.x.allFinite()) return std::numeric_limits<double>::infinity();  // the state blew up
+/// The physical-range warnings of `scenario` at the state where its integration stopped (a
+/// non-finite state is one warning); empty when the state is unknown.
+std::vector<RangeWarning> warnings_at(const Config& config, const ScenarioProblem& scenario,
+                                      const IntegrationFailure& failure) {
+  if (failure.x.size() != scenario.x0.size()) return {};
+  if (!failure.x.allFinite()) {
+    return {{"state", "", "non-finite", failure.t, kNaN, kNaN, true,
+             fmt::format("the state is not finite at t = {:.6g} s", failure.t)}};
+  }
   Vector values(static_cast<Eigen::Index>(scenario.signals.size()));
   scenario.evaluate_signals(failure.t, failure.x, values);
-  return values[signal_index(scenario.signals, "alpha")];
+  RangeMonitor monitor(scenario_ranges(config), scenario.signals);
+  monitor.observe(failure.t, values);
+  return monitor.warnings();
 }
 
 /// One plant's run, or why it failed.
 struct SideRun {
   std::optional<ScenarioResult> result;
   std::string failure;
-  double failure_alpha_rad{kNaN};
+  std::vector<RangeWarning> warnings;  ///< The monitors' findings (of the run, or where it stopped).
 };
 
 SideRun run_side(const Config& config, const ScenarioSetup& setup, PlantSelection plant) {
   SideRun side;
   try {
     side.result = run_scenario(config, setup, plant);
+    side.warnings = side.result->summaries.front().warnings;
   } catch (const Interrupted&) {
     throw;
   } catch (const IntegrationError& e) {
     side.failure = e.what();
     const std::vector<ScenarioProblem> problems = build_scenario(config, setup, plant);
-    side.failure_alpha_rad = alpha_at(problems.front(), e.failure());
+    side.warnings = warnings_at(config, problems.front(), e.failure());
   } catch (const std::exception& e) {
     side.failure = e.what();
   }
@@ -220,12 +242,10 @@ void compare_runs(const Config& config, const ScenarioResult& nl, const Scenario
 
 /// Status from what was seen, in order of cause: the linearisation itself unstable, then the
 /// nonlinear run running away, then a solver failure.
-void classify(const ActuatorConfig& actuator, const SideRun& nl, const SideRun& li, StudyPoint& p) {
+void classify(const SideRun& nl, const SideRun& li, StudyPoint& p) {
   std::vector<std::string> notes;
   const bool unstable = std::isfinite(p.linear_max_pole_real_per_s) && p.status == PointStatus::kLinearUnstable;
-  const double alpha_min = nl.result ? p.nonlinear_min_alpha_rad : nl.failure_alpha_rad;
-  const double alpha_max = nl.result ? p.nonlinear_peak_alpha_rad : nl.failure_alpha_rad;
-  const std::string diverged = point_diverged(actuator, alpha_min, alpha_max, nl.failure);
+  const std::string diverged = point_diverged(nl.warnings, nl.failure);
   if (unstable) notes.push_back(p.message);
   if (!diverged.empty()) notes.push_back(diverged);
   if (diverged.empty() && !nl.failure.empty()) notes.push_back("nonlinear run: " + nl.failure);
@@ -263,6 +283,7 @@ StudyPoint evaluate_with(const Config& config, std::size_t index, const std::vec
   }
   if (setup.closed_loop) setup.demand_N = demand_step(config.scenario.demand_step_N);
   p.closed_form_difference = closed_form_difference(config, setup);
+  set_margins(setup, p);
   {
     const std::vector<ScenarioProblem> linear = build_scenario(config, setup, PlantSelection::kLinear);
     const auto [real, radius] = max_pole_real(linear.front().problem, linear.front().t0, linear.front().x0);
@@ -283,7 +304,7 @@ StudyPoint evaluate_with(const Config& config, std::size_t index, const std::vec
   } else {
     set_failed_metrics(p);
   }
-  classify(config.actuator, nl, li, p);
+  classify(nl, li, p);
   return p;
 }
 
@@ -323,18 +344,10 @@ double StudyPoint::metric(const std::string& name) const {
   throw std::invalid_argument(fmt::format("unknown metric '{}'", name));
 }
 
-std::string point_diverged(const ActuatorConfig& actuator, double alpha_min_rad, double alpha_max_rad,
-                           const std::string& failure) {
-  const bool out_of_range = !(alpha_min_rad >= actuator.angle_min_rad) || !(alpha_max_rad <= actuator.angle_max_rad);
-  if (failure.empty() && !out_of_range) return {};
-  if (!failure.empty() && std::isnan(alpha_min_rad) && std::isnan(alpha_max_rad)) {
-    return {};  // the failure says nothing about the flap: a solver failure, not a runaway
-  }
-  if (!out_of_range) return {};
-  const double worst = !(alpha_max_rad <= actuator.angle_max_rad) ? alpha_max_rad : alpha_min_rad;
-  std::string message = fmt::format("nonlinear run diverged: the flap angle reached {:.4g} rad, outside its physical "
-                                    "range [{:.4g}, {:.4g}] rad (actuator.angle_min_rad, actuator.angle_max_rad)",
-                                    worst, actuator.angle_min_rad, actuator.angle_max_rad);
+std::string point_diverged(const std::vector<RangeWarning>& warnings, const std::string& failure) {
+  const auto first = std::find_if(warnings.begin(), warnings.end(), [](const RangeWarning& w) { return w.diverges; });
+  if (first == warnings.end()) return {};
+  std::string message = "nonlinear run diverged: " + first->message;
   if (!failure.empty()) message += "; the solver then stopped: " + failure;
   return message;
 }

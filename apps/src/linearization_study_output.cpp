@@ -53,7 +53,9 @@ constexpr ScalarColumn kLeadingColumns[] = {
     {"relative_error_pct", &StudyPoint::relative_error_pct},
     {"steady_state_difference_N", &StudyPoint::steady_state_difference_N},
     {"linear_max_pole_real_per_s", &StudyPoint::linear_max_pole_real_per_s},
-    // Issue 10: the margins columns of loop_margins(L) (gain, phase, delay margin) go here.
+    {"linear_gain_margin", &StudyPoint::linear_gain_margin},
+    {"linear_phase_margin_deg", &StudyPoint::linear_phase_margin_deg},
+    {"linear_delay_margin_s", &StudyPoint::linear_delay_margin_s},
 };
 constexpr ScalarColumn kTrailingColumns[] = {
     {"rms_relative_error_pct", &StudyPoint::rms_relative_error_pct},

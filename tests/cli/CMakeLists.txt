@@ -184,7 +184,7 @@ aero_cli_case(solver_failure ARGS simulate --set solver.max_steps=2 -o ${out_roo
   MATCH "solver failure: cvode-bdf failed at t = .* \\(step size h = .*CV_TOO_MUCH_WORK" OUTDIR solver_failure)
 
 # Interrupted runs (issue 13): SIGINT or SIGTERM mid-run stops the driver with 128 + signal, a
-# message giving the time reached, and no output directory. The runs are made long (an hour of
+# message giving the time reached, and no output directory. The runs are made long (ten hours of
 # simulated time on a coarse output grid) so that they are still integrating when the signal comes.
 function(aero_interrupt_case name signal)
   add_test(NAME cli:${name}
@@ -192,11 +192,11 @@ function(aero_interrupt_case name signal)
             $<TARGET_FILE:activeaero> ${ARGN} -o ${out_root}/${name})
   set_tests_properties(cli:${name} PROPERTIES TIMEOUT 120)
 endfunction()
-aero_interrupt_case(interrupt_simulate_sigint INT simulate --set scenario.t_end_s=3600 --set scenario.output_step_s=0.01)
-aero_interrupt_case(interrupt_simulate_sigterm TERM simulate --solver odeint-dopri5 --set scenario.t_end_s=3600
-  --set scenario.output_step_s=0.01)
+aero_interrupt_case(interrupt_simulate_sigint INT simulate --set scenario.t_end_s=36000 --set scenario.output_step_s=0.1)
+aero_interrupt_case(interrupt_simulate_sigterm TERM simulate --solver odeint-dopri5 --set scenario.t_end_s=36000
+  --set scenario.output_step_s=0.1)
 aero_interrupt_case(interrupt_study_sigterm TERM study solvers --tolerances 1e-4,1e-6 --repeats 1
-  --set scenario.t_end_s=3600 --set scenario.output_step_s=0.01)
+  --set scenario.t_end_s=36000 --set scenario.output_step_s=0.1)
 
 # lti margin/bode/nyquist/rlocus and analyze (issue 10). MATLAB's allmargin example
 # (mathworks.com/help/control/ref/dynamicsystem.allmargin.html): GM 3.6 at 3.1623, PM 29.1104 at

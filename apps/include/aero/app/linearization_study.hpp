@@ -28,6 +28,7 @@
 #pragma once
 
 #include "aero/app/config.hpp"
+#include "aero/core/range_monitor.hpp"
 #include "aero/app/sweep_spec.hpp"
 #include "aero/core/step_metrics.hpp"
 
@@ -37,6 +38,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -56,6 +58,8 @@ enum class PointStatus { kOk, kLinearUnstable, kNonlinearDiverged, kTrimFailed, 
 [[nodiscard]] const std::vector<std::string>& study_metric_names();
 
 /// One evaluated point of the study (a grid point or a bisection point).
+inline constexpr double kNaNMargin = std::numeric_limits<double>::quiet_NaN();
+
 struct StudyPoint {
   std::size_t index{0};               ///< Grid point number (sweep_spec.hpp); bisection points: none.
   std::vector<double> values;         ///< The swept keys' values, one per axis.
@@ -75,22 +79,25 @@ struct StudyPoint {
   double closed_form_difference{0.0};
   std::optional<StepInfo> nonlinear;  ///< Closed loop: stepinfo of ΔF_f on each plant.
   std::optional<StepInfo> linear;
-  // Issue 10: the margins of the loop linearised here, loop_margins(L) with L = H·C(s)·G(s)
-  // (gain, phase and delay margin), belong here and as columns after linear_max_pole_real_per_s.
+  /// Closed loop: the worst margins (MATLAB margin, core/frequency_response.hpp loop_margins) of
+  /// the loop linearised here, L = H·C(s)·G(s) with G = ΔF_f/τ̃ at this point's trim: gain margin
+  /// as a ratio (Inf: no phase crossover), phase margin [deg] and delay margin [s] (Inf: no gain
+  /// crossover); NaN in open loop or when the point's trim fails.
+  double linear_gain_margin{kNaNMargin};
+  double linear_phase_margin_deg{kNaNMargin};
+  double linear_delay_margin_s{kNaNMargin};
 
   /// The study metric `name` (study_metric_names()) of this point [%].
   [[nodiscard]] double metric(const std::string& name) const;
 };
 
-/// A point is nonlinear-diverged when the nonlinear run left the flap's physical range or its
-/// integration failed; returns the message ("" when it did not diverge). `alpha_min_rad`,
-/// `alpha_max_rad`: the run's flap-angle extremes (or the angle where the solver stopped, +inf
-/// when the state blew up, NaN when unknown); `failure`: the solver's message when the
-/// integration failed. A solver failure with the flap inside its range is a solver failure, not
-/// a divergence (""), as is one where the state is unknown.
-// The main developer switches this to RunSummary's range monitors (issue 13) at merge.
-[[nodiscard]] std::string point_diverged(const ActuatorConfig& actuator, double alpha_min_rad, double alpha_max_rad,
-                                         const std::string& failure);
+/// A point is nonlinear-diverged when its nonlinear run left the model's validity, as the
+/// physical-range monitors (core/range_monitor.hpp, models::physical_ranges: the rules `simulate`
+/// warns and --strict stops by) say: `warnings` are the run's (on the output grid, or at the
+/// state where its integration stopped); `failure` the solver's message when it stopped. Returns
+/// the message naming the first diverging violation (and the failure that followed), or "" when
+/// none diverges: a solver failure inside the valid range is a solver failure, not a divergence.
+[[nodiscard]] std::string point_diverged(const std::vector<RangeWarning>& warnings, const std::string& failure);
 
 /// What the study needs beyond the grid.
 struct StudySpec {
