@@ -1,16 +1,22 @@
-// Loop analysis from Python: the numbers of `activeaero lti margin / bode / rlocus` and of
-// `activeaero analyze`, from the same functions (core/frequency_response.hpp, core/root_locus.hpp,
-// apps/analyze.hpp), as dicts and pandas DataFrames.
+// Loop analysis and the linearization study from Python: the numbers of `activeaero lti margin /
+// bode / rlocus`, `activeaero analyze` and `activeaero study linearization`, from the same functions
+// (core/frequency_response.hpp, core/root_locus.hpp, apps/analyze.hpp, apps/linearization_study.hpp),
+// as dicts and pandas DataFrames.
 #include "bindings.hpp"
 
 #include "aero/app/analyze.hpp"
+#include "aero/app/linearization_study.hpp"
 #include "aero/app/lti_analysis.hpp"
 #include "aero/core/frequency_response.hpp"
 #include "aero/core/root_locus.hpp"
 
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <limits>
+#include <string>
+#include <thread>
+#include <vector>
 #include <optional>
 #include <utility>
 
@@ -29,9 +35,53 @@ py::object bode_frame(const FrequencyResponse& r) {
   return py::module_::import("pandas").attr("DataFrame")(data);
 }
 
+/// The whole-grid study of `activeaero study linearization` (no shard, no journal), in memory.
+app::LinearizationStudy run_study(const app::Config& base, const std::vector<std::string>& sweeps, double threshold_pct,
+                                  const std::string& metric, int jobs) {
+  app::LinearizationStudy study;
+  study.base = base;
+  for (const std::string& s : sweeps) study.spec.axes.push_back(app::parse_sweep(s));
+  study.spec.threshold_pct = threshold_pct;
+  study.spec.metric = metric;
+  study.closed_loop = base.controller.type != ControllerType::kNone;
+  const std::vector<std::size_t> points = app::study_points(base, study.spec);
+  study.points = app::run_points(base, study.spec, points, {}, jobs);
+  app::finish_study(study, jobs);
+  return study;
+}
+
+py::object study_frame(const app::LinearizationStudy& study) {
+  const py::object text = py::module_::import("io").attr("StringIO")(app::points_csv(study));
+  py::object frame = py::module_::import("pandas").attr("read_csv")(text, py::arg("float_precision") = "round_trip",
+                                                                     py::arg("keep_default_na") = false,
+                                                                     py::arg("na_values") = py::make_tuple(""));
+  frame.attr("attrs")["summary"] = to_python(app::summary_json(study));
+  if (study.envelope) frame.attr("attrs")["envelope"] = to_python(app::envelope_json(*study.envelope));
+  return frame;
+}
+
 }  // namespace
 
 void bind_lti(py::module_& m) {
+  m.def("study_linearization",
+        [](const py::object& config, const std::vector<std::string>& sweeps, double threshold_pct,
+           const std::string& metric, int jobs) {
+          const app::Config c = config_argument(config);
+          if (jobs <= 0) jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+          std::optional<app::LinearizationStudy> study;
+          {
+            py::gil_scoped_release release;
+            study = run_study(c, sweeps, threshold_pct, metric, jobs);
+          }
+          return study_frame(*study);
+        },
+        py::arg("config") = py::none(), py::arg("sweeps"), py::arg("threshold_pct") = 5.0,
+        py::arg("metric") = "relative_error_pct", py::arg("jobs") = 0,
+        "`activeaero study linearization --sweep KEY=SPEC ...` in memory: a DataFrame of points.csv (one row per "
+        "grid point: the swept keys, status, message, the errors, the linear loop's poles and margins, both "
+        "stepinfo sets), with .attrs['summary'] (summary.json) and .attrs['envelope'] (envelope.json). sweeps: "
+        "e.g. ['scenario.demand_step_N=1:100:12:log']; jobs 0 = the machine's cores (results do not depend on it).");
+
   m.def("margin",
         [](const py::object& num, const py::object& den) {
           const TransferFunction loop = loop_argument(num, den);

@@ -1,5 +1,6 @@
 """Loop analysis from Python: margins, Bode, stable gain intervals and analyze, against closed forms
 and against the CLI's --json on the same input."""
+import json
 import math
 import tempfile
 
@@ -38,3 +39,18 @@ def test_analyze_is_the_cli_analyze():
     with tempfile.TemporaryDirectory() as out:
         cli = cli_json("analyze", "-o", out)
     assert activeaero.analyze() == cli
+
+
+def test_study_linearization_is_the_cli_study():
+    import pandas as pd
+    sweeps = ["scenario.demand_step_N=1,5,20"]
+    frame = activeaero.study_linearization(activeaero.Config(**{"scenario.t_end_s": 0.5}), sweeps, jobs=2)
+    with tempfile.TemporaryDirectory() as out:
+        cli_json("study", "linearization", "--set", "scenario.t_end_s=0.5", "--sweep", sweeps[0], "--jobs", "1",
+                 "-o", out)
+        cli = pd.read_csv(f"{out}/points.csv", float_precision="round_trip", keep_default_na=False, na_values=[""])
+        with open(f"{out}/envelope.json") as f:
+            envelope = json.load(f)
+    pd.testing.assert_frame_equal(frame, cli, check_exact=True)
+    assert frame.attrs["envelope"] == envelope
+    assert list(frame["status"]) == ["ok", "ok", "ok"]
