@@ -4,6 +4,7 @@
 
 #include "aero/app/interrupt.hpp"
 #include "aero/app/scenario.hpp"
+#include "aero/app/study.hpp"
 #include "aero/core/frequency_response.hpp"
 #include "aero/core/integrator.hpp"
 #include "aero/core/ode_system.hpp"
@@ -112,25 +113,7 @@ class SetupCache {
 
 /// Largest real part of the eigenvalues of ∂f/∂x of `problem` at (t0, x0) [1/s], and ρ = max |λ|.
 std::pair<double, double> max_pole_real(const OdeProblem& problem, double t0, VectorConstRef x0) {
-  const Eigen::Index n = problem.n_states;
-  Matrix J = Matrix::Zero(n, n);
-  if (problem.has_jacobian()) {
-    problem.jacobian(t0, x0, J);
-  } else {
-    // Central differences, h_j = ε^(1/3)·max(1, |x_j|); exact to rounding for a linear loop.
-    Vector x = x0;
-    Vector fp(n);
-    Vector fm(n);
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double h = std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, std::abs(x0[j]));
-      x[j] = x0[j] + h;
-      problem.rhs(t0, x, fp);
-      x[j] = x0[j] - h;
-      problem.rhs(t0, x, fm);
-      x[j] = x0[j];
-      J.col(j) = (fp - fm) / (2.0 * h);
-    }
-  }
+  const Matrix J = state_jacobian(problem, t0, x0);
   if (!J.allFinite()) return {kNaN, kNaN};
   const Eigen::EigenSolver<Matrix> eig(J, false);
   return {eig.eigenvalues().real().maxCoeff(), eig.eigenvalues().cwiseAbs().maxCoeff()};

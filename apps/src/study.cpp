@@ -141,26 +141,31 @@ double fixed_step_for_tolerance(double tolerance, double spectral_radius_per_s) 
   return std::pow(120.0 * tolerance, 0.2) / spectral_radius_per_s;
 }
 
-double spectral_radius(const OdeProblem& problem, double t0, VectorConstRef x0) {
+Matrix state_jacobian(const OdeProblem& problem, double t0, VectorConstRef x0) {
   const Eigen::Index n = problem.n_states;
   Matrix J = Matrix::Zero(n, n);
   if (problem.has_jacobian()) {
     problem.jacobian(t0, x0, J);
-  } else {
-    // Central differences, h_j = ε^(1/3)·max(1, |x_j|) (truncation O(h²) against rounding O(ε/h)).
-    Vector x = x0;
-    Vector fp(n);
-    Vector fm(n);
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double h = std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, std::abs(x0[j]));
-      x[j] = x0[j] + h;
-      problem.rhs(t0, x, fp);
-      x[j] = x0[j] - h;
-      problem.rhs(t0, x, fm);
-      x[j] = x0[j];
-      J.col(j) = (fp - fm) / (2.0 * h);
-    }
+    return J;
   }
+  // Central differences, h_j = ε^(1/3)·max(1, |x_j|) (truncation O(h²) against rounding O(ε/h)).
+  Vector x = x0;
+  Vector fp(n);
+  Vector fm(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double h = std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, std::abs(x0[j]));
+    x[j] = x0[j] + h;
+    problem.rhs(t0, x, fp);
+    x[j] = x0[j] - h;
+    problem.rhs(t0, x, fm);
+    x[j] = x0[j];
+    J.col(j) = (fp - fm) / (2.0 * h);
+  }
+  return J;
+}
+
+double spectral_radius(const OdeProblem& problem, double t0, VectorConstRef x0) {
+  const Matrix J = state_jacobian(problem, t0, x0);
   if (!J.allFinite()) throw std::runtime_error("spectral_radius: the Jacobian at the initial state is not finite");
   const Eigen::EigenSolver<Matrix> eig(J, false);
   return eig.eigenvalues().cwiseAbs().maxCoeff();

@@ -47,6 +47,10 @@ namespace aero::app {
 /// has one, central differences otherwise.
 [[nodiscard]] double spectral_radius(const OdeProblem& problem, double t0, VectorConstRef x0);
 
+/// ∂f/∂x of `problem` at (t0, x0): the exact Jacobian when the problem has one, central
+/// differences h_j = ε^(1/3)·max(1, |x_j|) otherwise (exact to rounding for a linear problem).
+[[nodiscard]] Matrix state_jacobian(const OdeProblem& problem, double t0, VectorConstRef x0);
+
 /// A back end left out of a study, and why.
 struct SkippedBackend {
   std::string solver;
