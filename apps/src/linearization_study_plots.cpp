@@ -4,6 +4,7 @@
 //   2-D: a heat map of the metric (one cell per grid point, log colour scale) with the threshold
 //        contour, unstable cells hatched and failed points marked.
 #include "aero/app/linearization_study.hpp"
+#include "aero/app/output_files.hpp"
 
 #include <fmt/format.h>
 
@@ -255,23 +256,13 @@ std::string two_axis_script(const LinearizationStudy& s, const std::string& png)
 }  // namespace
 
 std::string plot_study(const LinearizationStudy& study, const std::filesystem::path& png) {
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found";
   const std::string script =
       study.spec.axes.size() == 1 ? one_axis_script(study, png.string()) : two_axis_script(study, png.string());
-  const std::filesystem::path script_path = png.string() + ".gp";
-  {
-    std::ofstream out(script_path);
-    out << script;
-    if (!out) return fmt::format("cannot write '{}'", script_path.string());
+  try {
+    return render_gnuplot(script, png);
+  } catch (const std::runtime_error& e) {
+    return e.what();
   }
-  const int rc = std::system(fmt::format("gnuplot '{}' >/dev/null 2>&1", script_path.string()).c_str());
-  std::error_code ec;
-  std::filesystem::remove(script_path, ec);
-  if (rc != 0) {
-    std::filesystem::remove(png, ec);
-    return fmt::format("gnuplot failed (exit status {})", rc);
-  }
-  return {};
 }
 
 }  // namespace aero::app

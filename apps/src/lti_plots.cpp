@@ -21,22 +21,8 @@ namespace {
 
 std::string run_plot(OutputFileSet& files, const std::string& png_name,
                      const std::function<std::string(const fs::path&)>& script) {
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found";
   const fs::path png = files.reserve(png_name);
-  const fs::path script_path = png.string() + ".gp";
-  {
-    std::ofstream out(script_path);
-    out << script(png);
-    if (!out) throw std::runtime_error(fmt::format("cannot write '{}'", script_path.string()));
-  }
-  const int rc = std::system(fmt::format("gnuplot '{}' >/dev/null 2>&1", script_path.string()).c_str());
-  std::error_code ec;
-  fs::remove(script_path, ec);
-  if (rc != 0) {
-    fs::remove(png, ec);
-    return fmt::format("gnuplot failed (exit status {})", rc);
-  }
-  return {};
+  return render_gnuplot(script(png), png);
 }
 
 double percentile(std::vector<double> v, double q) {

@@ -59,7 +59,6 @@ std::string plot_response(const fs::path& csv_path, const fs::path& png_path,
                           const std::vector<std::pair<std::string, std::string>>& traction_columns,
                           const std::vector<std::pair<std::string, std::string>>& alpha_columns,
                           const std::string& title) {
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found";
   const auto plot_list = [&csv_path](const std::vector<std::pair<std::string, std::string>>& columns) {
     std::string plots;
     for (const auto& [column, label] : columns) {
@@ -90,10 +89,20 @@ std::string plot_response(const fs::path& csv_path, const fs::path& png_path,
       "unset multiplot\n",
       fmt::arg("png", png_path.string()), fmt::arg("title", title), fmt::arg("traction", plot_list(traction_columns)),
       fmt::arg("alpha", plot_list(alpha_columns)));
+  try {
+    return render_gnuplot(script, png_path);
+  } catch (const std::runtime_error& e) {
+    return e.what();  // never throws: the CSV and JSON are written without the plot
+  }
+}
+
+std::string render_gnuplot(const std::string& script, const fs::path& png_path) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found";
   const fs::path script_path = png_path.string() + ".gp";
   {
     std::ofstream out(script_path);
     out << script;
+    if (!out) throw std::runtime_error(fmt::format("cannot write '{}'", script_path.string()));
   }
   const int rc = std::system(fmt::format("gnuplot '{}' >/dev/null 2>&1", script_path.string()).c_str());
   std::error_code ec;

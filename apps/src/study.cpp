@@ -421,25 +421,8 @@ std::string write_work_precision(const WorkPrecisionStudy& study, const std::fil
   OutputFileSet files(directory);
   files.write("work_precision.csv", work_precision_csv(study));
   files.write("work_precision.json", work_precision_json(study).dump(2) + "\n");
-  std::string problem;
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) {
-    problem = "gnuplot not found";
-  } else {
-    const std::filesystem::path png = files.reserve("work_precision.png");
-    const std::filesystem::path script_path = png.string() + ".gp";
-    {
-      std::ofstream out(script_path);
-      out << work_precision_script(study, png);
-      if (!out) throw std::runtime_error(fmt::format("cannot write '{}'", script_path.string()));
-    }
-    const int rc = std::system(fmt::format("gnuplot '{}' >/dev/null 2>&1", script_path.string()).c_str());
-    std::error_code ec;
-    std::filesystem::remove(script_path, ec);
-    if (rc != 0) {
-      std::filesystem::remove(png, ec);
-      problem = fmt::format("gnuplot failed (exit status {})", rc);
-    }
-  }
+  const std::filesystem::path png = files.reserve("work_precision.png");
+  const std::string problem = render_gnuplot(work_precision_script(study, png), png);
   stop_if_interrupted("writing the outputs");  // after it, the renames all finish (see run_simulate)
   files.commit();
   return problem;

@@ -31,7 +31,9 @@ def test_the_interpreter_runs_while_a_simulation_does():
 
     def run():
         inside.set()
-        activeaero.simulate(activeaero.Config(**{"scenario.t_end_s": 3.0}))
+        # 300 s simulated (~0.3 s of C++, 60x the default run since the integration loop got
+        # faster): long enough that a released GIL gives the loop below thousands of ticks.
+        activeaero.simulate(activeaero.Config(**{"scenario.t_end_s": 300.0, "scenario.output_step_s": 0.01}))
         done.set()
 
     activeaero.simulate()  # warm: pandas imported, so the worker's Python part is short

@@ -39,6 +39,12 @@ class OutputFileSet {
   std::vector<std::string> names_;
 };
 
+/// Runs gnuplot on `script` (which sets its own output to `png_path`): writes it next to the PNG
+/// as PNG.gp, runs it, removes it. Returns "" on success, else why there is no plot ("gnuplot not
+/// found", "gnuplot failed (exit status N)", with the partial PNG removed). Throws
+/// std::runtime_error when the script cannot be written. The one gnuplot runner of every plot.
+[[nodiscard]] std::string render_gnuplot(const std::string& script, const std::filesystem::path& png_path);
+
 /// Renders `csv_path` (column 1 = t_s) to `png_path` with gnuplot: a traction panel and a flap
 /// angle panel, each with the given (column, legend) pairs. Returns an empty string on success, else why no plot was made (gnuplot missing
 /// or failed); never throws.
