@@ -15,6 +15,7 @@ add_library(aero_app
   src/lti_analysis.cpp
   src/lti_plots.cpp
   src/analyze.cpp
+  src/design.cpp
   src/sweep_spec.cpp
   src/study_journal.cpp
   src/linearization_study.cpp

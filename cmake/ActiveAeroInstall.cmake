@@ -35,4 +35,5 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/ActiveAeroConfig.cmake
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/ActiveAeroConfigVersion.cmake
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/ActiveAeroConfig.cmake ${PROJECT_BINARY_DIR}/ActiveAeroConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/FindSLICOT.cmake
         DESTINATION ${AERO_CMAKE_INSTALL_DIR})

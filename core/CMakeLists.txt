@@ -18,7 +18,9 @@ add_library(aero_core
   src/plant.cpp
   src/open_loop.cpp
   src/parameter.cpp
+  src/lqr.cpp
+  src/lq_design.cpp
 )
 add_library(aero::core ALIAS aero_core)
 target_include_directories(aero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(aero_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt $<BUILD_INTERFACE:aero::build_flags>)
+target_link_libraries(aero_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt SLICOT::SLICOT $<BUILD_INTERFACE:aero::build_flags>)

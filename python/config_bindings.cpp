@@ -33,8 +33,25 @@ ParameterValue parameter_value(const std::string& key, const py::handle& value) 
     }
     return table;
   }
+  if (py::isinstance<py::sequence>(value)) {  // a matrix: a sequence of rows (lists, tuples, a 2-D array)
+    NumberMatrix rows;
+    for (const auto& row : value.cast<py::sequence>()) {
+      if (!py::isinstance<py::sequence>(row) || py::isinstance<py::str>(row)) {
+        throw app::ConfigError(key + " = " + py::repr(value).cast<std::string>() + ": expected a sequence of rows");
+      }
+      std::vector<double> numbers;
+      for (const auto& x : row.cast<py::sequence>()) {
+        if (py::isinstance<py::bool_>(x) || !py::hasattr(x, "__float__")) {
+          throw app::ConfigError(key + " = " + py::repr(value).cast<std::string>() + ": expected numbers");
+        }
+        numbers.push_back(py::float_(py::reinterpret_borrow<py::object>(x)).cast<double>());
+      }
+      rows.push_back(std::move(numbers));
+    }
+    return rows;
+  }
   throw app::ConfigError(key + " = " + py::repr(value).cast<std::string>() +
-                         ": expected a number, a string, true/false or a table of numbers");
+                         ": expected a number, a string, true/false, a table of numbers or a matrix");
 }
 
 py::object python_value(const ParameterValue& value) {

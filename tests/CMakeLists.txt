@@ -19,7 +19,8 @@ endfunction()
 aero_add_test_exe(test_core test_range_monitor.cpp test_lti.cpp test_linearize_trim.cpp test_integrator_interface.cpp test_step_metrics.cpp
   test_parameter.cpp
   test_controllers.cpp
-  test_frequency_response.cpp)
+  test_frequency_response.cpp
+  test_lqr.cpp)
 target_link_libraries(test_core PRIVATE aero::core)
 
 aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp)

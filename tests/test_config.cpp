@@ -267,3 +267,39 @@ TEST_CASE("per-state tolerances by name reach the integrator of every plant", "[
                           Contains("controller_x1"));
   }
 }
+
+TEST_CASE("-c files layer in order: a later file overrides an earlier one key by key", "[config]") {
+  const TempToml plant("[vehicle]\nspeed_m_per_s = 30.0\ncorner_mass_kg = 400\n", "aero_test_plant.toml");
+  const TempToml controller("[vehicle]\nspeed_m_per_s = 50.0\n[controller]\ngain = 0.5\n", "aero_test_ctrl.toml");
+  const Config c = load_config(std::vector<std::string>{plant.path.string(), controller.path.string()},
+                               {"controller.gain=0.25"});
+  CHECK(c.plant.base.speed_m_per_s == 50.0);     // the second file wins
+  CHECK(c.plant.base.corner_mass_kg == 400.0);   // what only the first file set stays
+  CHECK(c.controller.gain == 0.25);              // --set after every file
+  // An error names the file it is in.
+  const TempToml bad("[controller]\nss_a = [[1.0, 2.0], [3.0]]\n", "aero_test_bad.toml");
+  try {
+    (void)load_config(std::vector<std::string>{plant.path.string(), bad.path.string()}, {});
+    FAIL("no error");
+  } catch (const ConfigError& e) {
+    CHECK_THAT(e.what(), Contains("aero_test_bad.toml:2: controller.ss_a = [[1.0, 2.0], [3.0]]: row 2 has 1 entries, "
+                                  "row 1 has 2"));
+  }
+}
+
+TEST_CASE("matrix keys read arrays of rows and refuse anything else, naming key and value", "[config]") {
+  const TempToml file("[controller]\ntype = \"state-space\"\nss_a = [[-1.0, 0.5], [0.0, -2]]\nss_b = [[1.0], [0.0]]\n"
+                      "ss_c = [[3.0, 4.0]]\n");
+  const Config c = load_config(file.path.string(), {});
+  CHECK(c.controller.state_space.a == aero::NumberMatrix{{-1.0, 0.5}, {0.0, -2.0}});
+  CHECK(c.controller.state_space.c == aero::NumberMatrix{{3.0, 4.0}});
+  CHECK(c.controller.state_space.br.empty());
+  CHECK_THAT(error_of(std::nullopt, {"controller.ss_b=[1.0, 2.0]"}),
+             Contains("controller.ss_b = an array: expected an array of rows of numbers"));
+  CHECK_THAT(error_of(std::nullopt, {"controller.ss_b=[[1.0], [nan]]"}), Contains("entry (2, 1) = nan"));
+  // The matrices must fit together when the loop is built.
+  const Config mismatched = load_config(file.path.string(), {"controller.ss_c=[[3.0]]"});
+  CHECK_THROWS_WITH(make_setup(mismatched), Contains("controller: C is 1x1, expected 1x2"));
+  CHECK_THROWS_WITH(make_setup(load_config(std::nullopt, {"controller.type=state-space"})),
+                    Contains("controller.ss_a is empty"));
+}

@@ -132,17 +132,13 @@ nlohmann::json analysis_json(const LoopAnalysis& a) {
 void AnalyzeCommand::add_to(CLI::App& app) {
   cmd_ = app.add_subcommand("analyze", "the configured loop at its operating point: G, C, L, S, T, poles, margins, "
                                        "stable gain interval, step metrics, Bode/Nyquist/root-locus plots");
-  cmd_->add_option("-c,--config", config_file_, "TOML configuration file (overrides the embedded default)");
-  cmd_->add_option("--set", assignments_, "override one key, e.g. --set controller.gain=0.004 (repeatable)")
-      ->type_name("SECTION.KEY=VALUE")
-      ->take_all();
+  config_.add_to(cmd_);
   cmd_->add_option("-o,--output", out_dir_, "output directory for analysis.json and the plots")->capture_default_str();
   cmd_->add_flag("--json", json_, "print analysis.json to stdout");
 }
 
 int AnalyzeCommand::run() const {
-  const Config config =
-      load_config(config_file_.empty() ? std::nullopt : std::optional<std::string>(config_file_), assignments_);
+  const Config config = config_.load();
   const LoopAnalysis a = analyze_loop(config);
   const ConfiguredLoop& c = a.loop;
   const std::string what = fmt::format("{} loop L = H*C*G at K = {:.6g}", c.controller_type, c.gain);

@@ -1,8 +1,10 @@
 #include "aero/app/cli.hpp"
 
 #include "aero/app/analyze.hpp"
+#include "aero/app/design.hpp"
 #include "aero/app/lti_analysis.hpp"
 #include "aero/app/config.hpp"
+#include "aero/app/config_options.hpp"
 #include "aero/app/interrupt.hpp"
 #include "aero/app/json_number.hpp"
 #include "aero/app/linearization_study.hpp"
@@ -60,22 +62,6 @@ int update_docs(const std::vector<std::string>& files) {
   }
   return 0;
 }
-
-/// Options every subcommand that runs the model accepts.
-struct CommonOptions {
-  std::string config_file;
-  std::vector<std::string> assignments;
-
-  void add_to(CLI::App* sub) {
-    sub->add_option("-c,--config", config_file, "TOML configuration file (overrides the embedded default)");
-    sub->add_option("--set", assignments, "override one key, e.g. --set aero.model=seed-ar (repeatable)")
-        ->type_name("SECTION.KEY=VALUE")
-        ->take_all();
-  }
-  [[nodiscard]] Config load() const {
-    return load_config(config_file.empty() ? std::nullopt : std::optional<std::string>(config_file), assignments);
-  }
-};
 
 void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << '\n'; }
 
@@ -227,7 +213,7 @@ namespace {
 
 /// Every option and subcommand of the driver, filled by CLI11.
 struct Cli {
-  CommonOptions common;
+  ConfigOptions common;
   bool json = false;
   bool markdown = false;
   std::vector<std::string> doc_files;
@@ -243,6 +229,7 @@ struct Cli {
   LtiInput lti_input;
   LtiAnalysisCommands lti_analysis;  // lti margin, bode, nyquist, rlocus
   AnalyzeCommand analyze;
+  DesignCommand design;
   LinearizationCommand linearization;
   std::vector<std::string> merge_dirs;
   std::string merge_out;
@@ -436,8 +423,7 @@ int run_simulate_command(const Cli& c, const Config& loaded) {
   }
   std::vector<std::string> assignments = c.common.assignments;
   assignments.push_back("solver.name=" + c.solver_choice);
-  Config with_solver = load_config(
-      c.common.config_file.empty() ? std::nullopt : std::optional<std::string>(c.common.config_file), assignments);
+  Config with_solver = load_config(c.common.files, assignments);
   with_solver.scenario.strict = config.scenario.strict;
   return run_simulate(with_solver, c.plant, c.out_dir, c.json, metric_options(c.rise_limits, c.settling_threshold));
 }
@@ -458,10 +444,11 @@ int dispatch(const Cli& c) {
   if (*c.lsiminfo_cmd) return run_lti_lsiminfo(c.lti_input, c.settling_threshold, c.json);
   if (c.lti_analysis.selected()) return c.lti_analysis.run();
   if (c.analyze.selected()) return c.analyze.run();
+  if (c.design.selected()) return c.design.run();
   if (*c.study_merge_cmd) return run_merge_command(c.merge_dirs, c.merge_out, c.json);
   if (*c.study_linearization_cmd) {
     LinearizationCommand command = c.linearization;
-    if (!c.common.config_file.empty()) command.config_file = c.common.config_file;
+    if (!c.common.files.empty()) command.config_files = c.common.files;
     command.assignments = c.common.assignments;
     return run_linearization_command(command);
   }
@@ -495,6 +482,7 @@ int run_cli(int argc, char** argv) {
   add_study_commands(app, cli);
   add_lti_commands(app, cli);
   cli.analyze.add_to(app);
+  cli.design.add_to(app);
   if (const std::optional<int> done = parse(app, argc, argv)) return *done;
   // The long-running commands stop cleanly on SIGINT/SIGTERM; the others keep the default action.
   if (*cli.sim_cmd || *cli.study_solvers_cmd || *cli.study_linearization_cmd || *cli.study_merge_cmd) {

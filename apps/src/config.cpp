@@ -64,9 +64,10 @@ Descriptor prefilter_key() {
 std::vector<Descriptor> controller_keys() {
   const std::string pid_source = "chosen to reproduce the report's PID finding, zeros at 80 rad/s, zeta 0.5";
   const std::string pd_source = "chosen to reproduce the report's PID-PD finding, zero at -20 rad/s";
+  const std::string ss_source = "none given: written by `activeaero design`";
   return {
       choice_parameter<Config>("controller.type", kControllerTypeNames,
-                               "none = open loop (torque step); pid, pid-pd, notch, double-notch",
+                               "none = open loop (torque step); pid, pid-pd, notch, double-notch, state-space",
                                "the report's final design, seed_model.md", AERO_FIELD(controller.type)),
       number_parameter<Config>("controller.gain", "N*m/N", any_finite(), "overall controller gain K",
                                "seed_model.md double-notch design: 0.400 s rise, 0.602 s settling",
@@ -110,6 +111,21 @@ std::vector<Descriptor> controller_keys() {
                                AERO_FIELD(controller.notch2.frequency_rad_per_s)),
       number_parameter<Config>("controller.notch2_pole_rad_per_s", "rad/s", positive(), "2nd notch double pole p2",
                                "seed_model.md: 6.4", AERO_FIELD(controller.notch2.pole_rad_per_s)),
+      matrix_parameter<Config>("controller.ss_a", "1/s", "state-space controller A (n x n)", ss_source,
+                               AERO_FIELD(controller.state_space.a)),
+      matrix_parameter<Config>("controller.ss_b", "-", "state-space controller B (n x 1), input e [N]", ss_source,
+                               AERO_FIELD(controller.state_space.b)),
+      matrix_parameter<Config>("controller.ss_c", "-", "state-space controller C (1 x n), output v [N*m]", ss_source,
+                               AERO_FIELD(controller.state_space.c)),
+      number_parameter<Config>("controller.ss_d", "N*m/N", any_finite(), "state-space controller D", ss_source,
+                               AERO_FIELD(controller.state_space.d)),
+      matrix_parameter<Config>("controller.ss_br", "-",
+                               "state-space controller B_r (n x 1; [] = none): the demand r [N] into the controller "
+                               "(2-DOF)",
+                               ss_source, AERO_FIELD(controller.state_space.br)),
+      number_parameter<Config>("controller.ss_dr", "N*m/N", any_finite(),
+                               "state-space controller D_r: the demand r straight to v (2-DOF)", ss_source,
+                               AERO_FIELD(controller.state_space.dr)),
   };
 }
 
@@ -263,6 +279,7 @@ std::string kind_name(ParameterKind kind) {
     case ParameterKind::kNumberOrAuto: return "a number or \"auto\"";
     case ParameterKind::kBool: return "true or false";
     case ParameterKind::kNamedNumbers: return "a table of state_name = number";
+    case ParameterKind::kMatrix: return "an array of rows of numbers, [[a, b], [c, d]]";
   }
   return "?";
 }
@@ -311,6 +328,22 @@ NamedNumbers read_named_numbers(const Descriptor& d, const toml::table& table, c
   return out;
 }
 
+/// An array of arrays of numbers, row by row (the shape is check_value's).
+template <class TypeError>
+NumberMatrix read_matrix(const toml::array& rows, const TypeError& type_error) {
+  NumberMatrix out;
+  for (const toml::node& row : rows) {
+    if (!row.is_array()) throw type_error();
+    std::vector<double> numbers;
+    for (const toml::node& x : *row.as_array()) {
+      if (!x.is_number()) throw type_error();
+      numbers.push_back(*x.value<double>());
+    }
+    out.push_back(std::move(numbers));
+  }
+  return out;
+}
+
 /// Converts one TOML value for key `d` to its ParameterValue (types only); `where` prefixes messages.
 ParameterValue convert(const Descriptor& d, const toml::node& node, const WhereOf& where_of) {
   const std::string where = where_of(node);
@@ -342,6 +375,9 @@ ParameterValue convert(const Descriptor& d, const toml::node& node, const WhereO
       throw type_error();
     case ParameterKind::kNamedNumbers:
       if (node.is_table()) return read_named_numbers(d, *node.as_table(), where_of);
+      throw type_error();
+    case ParameterKind::kMatrix:
+      if (node.is_array()) return read_matrix(*node.as_array(), type_error);
       throw type_error();
   }
   throw type_error();
@@ -469,25 +505,31 @@ void validate_consistency(const Config& c) {
 
 }  // namespace
 
-Config load_config(const std::optional<std::string>& file, const std::vector<std::string>& assignments) {
-  Config config;
-  if (file) {
-    toml::table root;
-    try {
-      root = toml::parse_file(*file);
-    } catch (const toml::parse_error& e) {
-      const auto& src = e.source();
-      if (src.begin.line == 0) {
-        throw ConfigError(fmt::format("cannot read config file '{}': {}", *file, e.description()));
-      }
-      throw ConfigError(fmt::format("{}:{}:{}: TOML syntax error: {}", *file, src.begin.line, src.begin.column,
-                                    e.description()));
+namespace {
+toml::table parse_config_file(const std::string& file) {
+  try {
+    return toml::parse_file(file);
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    if (src.begin.line == 0) {
+      throw ConfigError(fmt::format("cannot read config file '{}': {}", file, e.description()));
     }
-    apply_table(config, root, *file);
+    throw ConfigError(
+        fmt::format("{}:{}:{}: TOML syntax error: {}", file, src.begin.line, src.begin.column, e.description()));
   }
+}
+}  // namespace
+
+Config load_config(const std::vector<std::string>& files, const std::vector<std::string>& assignments) {
+  Config config;
+  for (const std::string& file : files) apply_table(config, parse_config_file(file), file);
   for (const auto& assignment : assignments) apply_assignment(config, assignment);
   validate_consistency(config);
   return config;
+}
+
+Config load_config(const std::optional<std::string>& file, const std::vector<std::string>& assignments) {
+  return load_config(file ? std::vector<std::string>{*file} : std::vector<std::string>{}, assignments);
 }
 
 void apply_toml(Config& config, const std::string& text, const std::string& source) {
@@ -531,6 +573,9 @@ ParameterValue coerce(const Descriptor& d, const ParameterValue& value) {
       break;
     case ParameterKind::kNamedNumbers:
       if (std::holds_alternative<NamedNumbers>(value)) return value;
+      break;
+    case ParameterKind::kMatrix:
+      if (std::holds_alternative<NumberMatrix>(value)) return value;
       break;
   }
   throw ConfigError(fmt::format("{} = {}: expected {}", d.key, value_text(value), kind_name(d.kind)));

@@ -476,7 +476,7 @@ std::string shell_quote(const std::string& s) {
 /// The command line that resumes `command`.
 std::string resume_command(const LinearizationCommand& c) {
   std::string out = "activeaero study linearization";
-  if (c.config_file) out += " -c " + shell_quote(*c.config_file);
+  for (const auto& f : c.config_files) out += " -c " + shell_quote(f);
   for (const auto& a : c.assignments) out += " --set " + shell_quote(a);
   for (const auto& s : c.sweeps) out += " --sweep " + shell_quote(s);
   out += fmt::format(" --threshold {:g} --metric {}", c.threshold_pct, c.metric);
@@ -610,7 +610,7 @@ void print_result(const LinearizationStudy& study, const std::string& directory,
 }  // namespace
 
 int run_linearization_command(const LinearizationCommand& c) {
-  const Config base = load_config(c.config_file, c.assignments);
+  const Config base = load_config(c.config_files, c.assignments);
   StudySpec spec;
   for (const std::string& s : c.sweeps) spec.axes.push_back(parse_sweep(s));
   spec.threshold_pct = c.threshold_pct;

@@ -212,10 +212,7 @@ void LtiAnalysisCommands::add_common(CLI::App* sub, bool files) {
   sub->add_option("--num", o_.num, "numerator of L(s), highest power first (\"b0 b1 ...\" or b0,b1,...)");
   sub->add_option("--den", o_.den, "denominator of L(s), highest power first");
   sub->add_flag("--loop", o_.loop, "analyse the configured loop L = H*C*G at its operating point instead");
-  sub->add_option("-c,--config", o_.config_file, "with --loop: TOML configuration file");
-  sub->add_option("--set", o_.assignments, "with --loop: override one key (repeatable)")
-      ->type_name("SECTION.KEY=VALUE")
-      ->take_all();
+  o_.config.add_to(sub, "with --loop: ");
   sub->add_flag("--json", o_.json, "print JSON (MATLAB's field names; NaN as null, Inf as \"Inf\")");
   if (files) sub->add_option("-o,--output", o_.out_dir, "output directory for the CSV and PNG")->capture_default_str();
 }
@@ -251,17 +248,15 @@ int LtiAnalysisCommands::run() const {
 
 namespace {
 
-Subject make_subject(bool loop, const std::string& num, const std::string& den, const std::string& config_file,
-                     const std::vector<std::string>& assignments) {
+Subject make_subject(bool loop, const std::string& num, const std::string& den, const ConfigOptions& config) {
   if (loop) {
     if (!num.empty() || !den.empty()) throw std::invalid_argument("give either --num/--den or --loop, not both");
-    const ConfiguredLoop c = configured_loop(
-        load_config(config_file.empty() ? std::nullopt : std::optional<std::string>(config_file), assignments));
+    const ConfiguredLoop c = configured_loop(config.load());
     return {c.loop, c.loop_per_gain,
             fmt::format("configured {} loop L = H*C*G, controller.gain = {:g}", c.controller_type, c.gain),
             "controller.gain", c.gain};
   }
-  if (!config_file.empty() || !assignments.empty()) throw std::invalid_argument("-c/--set apply to --loop only");
+  if (!config.empty()) throw std::invalid_argument("-c/--set apply to --loop only");
   if (num.empty() || den.empty()) throw std::invalid_argument("give --num and --den (the loop L(s)), or --loop");
   const TransferFunction g{parse_coefficients("--num", num), parse_coefficients("--den", den)};
   require_proper_loop(g, fmt::format("--num '{}' --den '{}'", num, den));
@@ -275,7 +270,7 @@ void check_points(int points) {
 }  // namespace
 
 int LtiAnalysisCommands::run_margin() const {
-  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config_file, o_.assignments);
+  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config);
   const AllMargins m = allmargin(s.loop);
   if (o_.json) {
     nlohmann::json j = margins_json(m);
@@ -289,7 +284,7 @@ int LtiAnalysisCommands::run_margin() const {
 
 int LtiAnalysisCommands::run_bode() const {
   check_points(o_.points);
-  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config_file, o_.assignments);
+  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config);
   const AllMargins m = allmargin(s.loop);
   const std::vector<double> w = plot_frequencies(s.loop, o_.w_min, o_.w_max, o_.points, m);
   OutputFileSet files(o_.out_dir);
@@ -308,7 +303,7 @@ int LtiAnalysisCommands::run_bode() const {
 
 int LtiAnalysisCommands::run_nyquist() const {
   check_points(o_.points);
-  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config_file, o_.assignments);
+  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config);
   const AllMargins m = allmargin(s.loop);
   const NyquistCount n = nyquist_count(s.loop);
   const std::vector<double> w = plot_frequencies(s.loop, o_.w_min, o_.w_max, o_.points, m);
@@ -337,7 +332,7 @@ int LtiAnalysisCommands::run_nyquist() const {
 int LtiAnalysisCommands::run_rlocus() const {
   const auto [low, high] = parse_gain_range(o_.gain_range);
   if (o_.at_gain && !std::isfinite(*o_.at_gain)) throw std::invalid_argument(fmt::format("--at-gain {}: must be finite", *o_.at_gain));
-  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config_file, o_.assignments);
+  const Subject s = make_subject(o_.loop, o_.num, o_.den, o_.config);
   const std::vector<GainInterval> intervals = stable_gain_intervals(s.per_gain, low, high);
   const std::vector<AxisCrossing> crossings = imaginary_axis_crossings(s.per_gain);
   const auto [k0, k1] = locus_span(s.per_gain, low, high);

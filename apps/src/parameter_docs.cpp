@@ -37,6 +37,7 @@ std::string allowed_text(ParameterKind kind, const Bounds& bounds, const std::ve
     }
     case ParameterKind::kNumberOrAuto: return bounds.interval() + " or `\"auto\"`";
     case ParameterKind::kNamedNumbers: return "state name = number in " + bounds.interval();
+    case ParameterKind::kMatrix: return "matrix `[[a, b], [c, d]]` of finite numbers";
   }
   return "";
 }

@@ -173,8 +173,12 @@ LinearizationReport make_linearization_report(const Config& config) {
     r.controller = setup.controller;
     r.prefilter = setup.prefilter;
     r.feedback_gain = setup.feedback_gain;
-    r.closed_loop = closed_loop_transfer_function(*setup.controller, r.transfer_function, setup.prefilter,
-                                                  setup.feedback_gain);
+    r.closed_loop = setup.realization && setup.realization->two_degrees_of_freedom()
+                        ? closed_loop_transfer_function(*setup.controller,
+                                                        setup.realization->reference_transfer_function(),
+                                                        r.transfer_function, setup.prefilter, setup.feedback_gain)
+                        : closed_loop_transfer_function(*setup.controller, r.transfer_function, setup.prefilter,
+                                                        setup.feedback_gain);
   }
   return r;
 }

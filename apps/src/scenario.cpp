@@ -73,13 +73,38 @@ void bound_run(IntegratorOptions& options, const SolverConfig& solver, const Ode
 
 namespace {
 
+Matrix to_matrix(const NumberMatrix& rows) {
+  if (rows.empty()) return Matrix(0, 0);
+  Matrix m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.front().size()));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) m(i, j) = rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+  }
+  return m;
+}
+
+/// controller.ss_*: the realisation, or a ConfigError naming the keys.
+ControllerRealization make_realization(const ControllerConfig& c) {
+  const StateSpaceControllerConfig& m = c.state_space;
+  if (m.a.empty()) {
+    throw ConfigError("controller.type = \"state-space\": controller.ss_a is empty; give controller.ss_a, ss_b, ss_c "
+                      "(and ss_d), e.g. from `activeaero design -o DIR` as -c DIR/controller.toml");
+  }
+  try {
+    return state_space_controller(c.gain, to_matrix(m.a), to_matrix(m.b), to_matrix(m.c), m.d, to_matrix(m.br), m.dr);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(fmt::format("controller.type = \"state-space\": {} (controller.ss_a is {}x{})", e.what(),
+                                  m.a.size(), m.a.front().size()));
+  }
+}
+
 TransferFunction make_controller(const ControllerConfig& c) {
   switch (c.type) {
     case ControllerType::kPid: return pid_controller(c.gain, c.pid);
     case ControllerType::kPidPd: return pid_pd_controller(c.gain, c.pid, c.pd);
     case ControllerType::kNotch: return notch_controller(c.gain, c.notch1);
     case ControllerType::kDoubleNotch: return double_notch_controller(c.gain, c.notch1, c.notch2);
-    case ControllerType::kNone: break;
+    case ControllerType::kNone:
+    case ControllerType::kStateSpace: break;
   }
   throw ConfigError(fmt::format("controller.type = \"{}\": no controller to build", to_string(c.type)));
 }
@@ -99,6 +124,11 @@ constexpr double kMinAutoPrefilterDcGain = 1.4901161193847656e-08;
 /// small to invert (kMinAutoPrefilterDcGain).
 double resolve_prefilter(const Config& config, const ScenarioSetup& s) {
   if (config.controller.prefilter) return *config.controller.prefilter;
+  if (s.realization && s.realization->two_degrees_of_freedom()) {
+    throw ConfigError("controller.prefilter = \"auto\": the state-space controller has a reference path "
+                      "(controller.ss_br/ss_dr), which 1/T(0) of the error loop does not account for; give "
+                      "controller.prefilter a number (1 for a design with integral action)");
+  }
   const models::FlapAuthority authority = models::flap_authority(config.plant, config.plant.base.trim_angle_rad);
   if (!authority.has_authority()) {
     throw ConfigError(fmt::format(
@@ -158,7 +188,12 @@ ScenarioSetup make_setup(const Config& config) {
     s.demand_N = [](double) { return 0.0; };
     return s;
   }
-  s.controller = make_controller(config.controller);
+  if (config.controller.type == ControllerType::kStateSpace) {
+    s.realization = make_realization(config.controller);
+    s.controller = s.realization->feedback.to_transfer_function();
+  } else {
+    s.controller = make_controller(config.controller);
+  }
   if (s.controller->relative_degree() < 0) {
     throw ConfigError(fmt::format("controller.type = \"{}\": the controller is improper", to_string(config.controller.type)));
   }
@@ -217,7 +252,13 @@ ClosedLoop closed_loop_problem(const Config& config, const ScenarioSetup& setup,
   spec.control_input = models::vehicle::kTorqueCommand;
   spec.measured_output = models::vehicle::kTractionDelta;
   spec.output_trim = 0.0;  // ΔF_f is zero at trim for both plants
-  spec.controller = to_state_space(*setup.controller);
+  if (setup.realization) {
+    spec.controller = setup.realization->feedback;
+    spec.controller_reference_input = setup.realization->reference_input;
+    spec.controller_reference_feedthrough = setup.realization->reference_feedthrough;
+  } else {
+    spec.controller = to_state_space(*setup.controller);
+  }
   spec.prefilter = setup.prefilter;
   spec.feedback_gain = setup.feedback_gain;
   spec.reference = setup.demand_N;

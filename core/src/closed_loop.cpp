@@ -19,7 +19,8 @@ void require(bool ok, const std::string& message) {
 /// The loop's constant structure, checked once: what the loop is, never what it is doing.
 struct LoopConstants {
   Matrix Ac, Bc, Cc;
-  double Dc{0.0}, F{1.0}, H{1.0};
+  Vector Br;  ///< B_r (zeros for a one-degree-of-freedom controller).
+  double Dc{0.0}, Dr{0.0}, F{1.0}, H{1.0};
   int ci{0}, mo{0}, n{0}, nc{0}, m{0}, p{0};
   double y_trim{0.0};
   Vector u_trim;
@@ -52,6 +53,12 @@ void check_spec(const LoopSpec& spec) {
   require(spec.controller.n_inputs() == 1 && spec.controller.n_outputs() == 1, "the controller must be SISO");
   require(static_cast<bool>(spec.reference), "no reference r(t) given");
   require(std::isfinite(spec.prefilter) && std::isfinite(spec.feedback_gain), "prefilter and feedback gain must be finite");
+  require(spec.controller_reference_input.size() == 0 ||
+              spec.controller_reference_input.size() == spec.controller.n_states(),
+          fmt::format("B_r has {} entries, the controller {} states", spec.controller_reference_input.size(),
+                      spec.controller.n_states()));
+  require(spec.controller_reference_input.allFinite() && std::isfinite(spec.controller_reference_feedthrough),
+          "B_r and D_r must be finite");
   require(!plant.is_linear() || plant.has_jacobians(), "a linear plant must carry its Jacobians");
 }
 
@@ -97,6 +104,9 @@ LoopConstants make_constants(const LoopSpec& spec) {
   k.Bc = spec.controller.B;
   k.Cc = spec.controller.C;
   k.Dc = spec.controller.D(0, 0);
+  k.Br = spec.controller_reference_input.size() > 0 ? spec.controller_reference_input
+                                                    : Vector(Vector::Zero(spec.controller.n_states()));
+  k.Dr = spec.controller_reference_feedthrough;
   k.F = spec.prefilter;
   k.H = spec.feedback_gain;
   k.ci = spec.control_input;
@@ -154,7 +164,7 @@ class ClosedLoopSystem final : public OdeSystem {
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
     const double e = k_.F * r - k_.H * measured;
-    const double v = controller_state_output(z) + k_.Dc * e;
+    const double v = controller_state_output(z) + k_.Dc * e + k_.Dr * r;
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -175,7 +185,7 @@ class ClosedLoopSystem final : public OdeSystem {
       return;
     }
     // Back-calculation feeds the limited-minus-demanded input back (zero when not saturated).
-    controller_rate(z, s.error + k_.k_aw * (s.applied_output - s.controller_output), zdot);
+    controller_rate(z, s.error + k_.k_aw * (s.applied_output - s.controller_output), s.reference, zdot);
   }
 
   [[nodiscard]] bool has_jacobian() const override { return plant_->has_jacobians(); }
@@ -199,17 +209,18 @@ class ClosedLoopSystem final : public OdeSystem {
     for (int j = 0; j < k_.nc; ++j) sum += c[j] * xc[j];
     return sum;
   }
-  /// x_c' = A_c·x_c + B_c·w into the controller part of zdot (A_c column-major).
-  void controller_rate(VectorConstRef z, double w, VectorRef zdot) const {
+  /// x_c' = A_c·x_c + B_c·w + B_r·r into the controller part of zdot (A_c column-major).
+  void controller_rate(VectorConstRef z, double w, double r, VectorRef zdot) const {
     const int nc = k_.nc;
     const double* a = k_.Ac.data();
     const double* b = k_.Bc.data();
+    const double* br = k_.Br.data();
     const double* xc = z.data() + k_.n;
     double* out = zdot.data() + k_.n;
     for (int i = 0; i < nc; ++i) {
       double sum = 0.0;
       for (int j = 0; j < nc; ++j) sum += a[i + j * nc] * xc[j];
-      out[i] = sum + b[i] * w;
+      out[i] = sum + b[i] * w + br[i] * r;
     }
   }
   [[nodiscard]] bool clamped() const {
@@ -219,12 +230,12 @@ class ClosedLoopSystem final : public OdeSystem {
     if (!limit_events_) return 0;
     return k_.anti_windup == AntiWindup::kClamp ? 3 : 2;
   }
-  /// The controller's own push on the demanded input, C_c·(A_c x_c + B_c e): what it would add to
+  /// The controller's own push on the demanded input, C_c·(A_c x_c + B_c e + B_r r): what it would add to
   /// the demand if it kept integrating. The clamp mode switches on its sign.
   double controller_push(double t, VectorConstRef z) {
     const LoopSignals s = loop_signals(t, z);
     controller_rate_.noalias() = k_.Ac * z.tail(k_.nc);
-    controller_rate_ += k_.Bc.col(0) * s.error;
+    controller_rate_ += k_.Bc.col(0) * s.error + k_.Br * s.reference;
     controller_out_.noalias() = k_.Cc * controller_rate_;
     return controller_out_[0];
   }
@@ -361,12 +372,12 @@ std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() cons
   Vector z0 = Vector::Zero(n + nc);
   Matrix A = Matrix::Zero(n + nc, n + nc);
   probe.jacobian(0.0, z0, A);
-  // Input r enters through e = F·r: ∂z'/∂r = [f_u·e_c·D_c·F; B_c·F].
+  // Input r enters through e = F·r and the 2-DOF terms: ∂z'/∂r = [f_u·e_c·(D_c·F + D_r); B_c·F + B_r].
   Matrix fx(n, n), fu(n, k_.m);
   probe.plant_->jacobian(Vector::Zero(n), k_.u_trim, fx, fu);
   Matrix B(n + nc, 1);
-  B.topRows(n) = fu.col(k_.ci) * k_.Dc * k_.F;
-  if (nc > 0) B.bottomRows(nc) = k_.Bc.col(0) * k_.F;
+  B.topRows(n) = fu.col(k_.ci) * (k_.Dc * k_.F + k_.Dr);
+  if (nc > 0) B.bottomRows(nc) = k_.Bc.col(0) * k_.F + k_.Br;
   return std::make_shared<const LinearStructure>(
       LinearStructure{A, B, [reference = k_.reference](double t, VectorRef u) { u[0] = reference(t); }});
 }
@@ -434,6 +445,26 @@ FinalValue final_value(const OdeProblem& problem, double t_end, VectorConstRef z
   for (double y : samples) scale = std::max(scale, std::abs(y));
   if (stable && std::abs(y_eq - samples.back()) <= 0.25 * scale) result = {y_eq, true};
   return result;
+}
+
+TransferFunction closed_loop_transfer_function(const TransferFunction& controller,
+                                               const TransferFunction& reference_path, const TransferFunction& plant,
+                                               double prefilter, double feedback_gain) {
+  // Over the common denominator d_c·d_r of C = n_c/d_c and C_r = n_r/d_r (d_r = d_c when both come
+  // from one realisation, and the factor is then not repeated):
+  //   T = n_g·(F·n_c·d_r + n_r·d_c) / ((d_c·d_g + H·n_c·n_g)·d_r).
+  const TransferFunction c = controller.normalized();
+  const TransferFunction r = reference_path.normalized();
+  const bool shared = c.den == r.den;
+  Polynomial scaled_nc = c.num;
+  for (double& b : scaled_nc) b *= prefilter;
+  const Polynomial forward = shared ? poly_add(scaled_nc, r.num)
+                                    : poly_add(poly_multiply(scaled_nc, r.den), poly_multiply(r.num, c.den));
+  Polynomial loop_num = poly_multiply(c.num, plant.num);
+  for (double& b : loop_num) b *= feedback_gain;
+  Polynomial den = poly_add(poly_multiply(c.den, plant.den), loop_num);
+  if (!shared) den = poly_multiply(den, r.den);
+  return TransferFunction{poly_multiply(plant.num, forward), den}.normalized();
 }
 
 double closed_loop_dc_gain(const TransferFunction& controller, const TransferFunction& plant, double feedback_gain) {

@@ -26,7 +26,44 @@ TransferFunction notch_shape(const NotchStage& s) {
   return {{1.0, 2.0 * s.damping * w, w * w}, {1.0, 2.0 * p, p * p}};
 }
 
+void require_shape(const Matrix& m, Eigen::Index rows, Eigen::Index cols, const char* what) {
+  if (m.rows() != rows || m.cols() != cols) {
+    throw std::invalid_argument(
+        fmt::format("controller: {} is {}x{}, expected {}x{}", what, m.rows(), m.cols(), rows, cols));
+  }
+  if (!m.allFinite()) throw std::invalid_argument(fmt::format("controller: {} has a non-finite entry", what));
+}
+
 }  // namespace
+
+TransferFunction ControllerRealization::reference_transfer_function() const {
+  if (reference_input.size() == 0) return {{reference_feedthrough}, {1.0}};
+  StateSpace r = feedback;
+  r.B = reference_input;
+  r.D = Matrix::Constant(1, 1, reference_feedthrough);
+  return r.to_transfer_function();
+}
+
+ControllerRealization state_space_controller(double gain, const Matrix& a, const Matrix& b, const Matrix& c, double d,
+                                             const Matrix& br, double dr) {
+  require_finite(gain, "gain");
+  require_finite(d, "D");
+  require_finite(dr, "D_r");
+  const Eigen::Index n = a.rows();
+  require_shape(a, n, n, "A");
+  require_shape(b, n, 1, "B");
+  require_shape(c, 1, n, "C");
+  if (br.size() > 0) require_shape(br, n, 1, "B_r");
+  ControllerRealization out;
+  out.feedback.A = a;
+  out.feedback.B = b;
+  out.feedback.C = gain * c;
+  out.feedback.D = Matrix::Constant(1, 1, gain * d);
+  out.reference_input = br.size() > 0 ? Vector(br.col(0)) : Vector();
+  out.reference_feedthrough = gain * dr;
+  // B_r acts through C, already scaled by K.
+  return out;
+}
 
 TransferFunction pid_controller(double gain, const PidGains& g) {
   require_finite(gain, "gain");

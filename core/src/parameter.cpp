@@ -84,6 +84,23 @@ std::optional<std::string> check_value(ParameterKind kind, const Bounds& bounds,
       }
       return std::nullopt;
     }
+    case ParameterKind::kMatrix: {
+      const NumberMatrix* rows = std::get_if<NumberMatrix>(&value);
+      if (rows == nullptr) return std::string("expected an array of rows [[a, b], [c, d]]");
+      for (std::size_t i = 0; i < rows->size(); ++i) {
+        if ((*rows)[i].size() != rows->front().size()) {
+          return fmt::format("row {} has {} entries, row 1 has {}: rows must have the same length", i + 1,
+                             (*rows)[i].size(), rows->front().size());
+        }
+        if ((*rows)[i].empty()) return fmt::format("row {} is empty", i + 1);
+        for (std::size_t j = 0; j < (*rows)[i].size(); ++j) {
+          if (auto why = check_number(bounds, unit, (*rows)[i][j])) {
+            return fmt::format("entry ({}, {}) = {}: {}", i + 1, j + 1, number_text((*rows)[i][j]), *why);
+          }
+        }
+      }
+      return std::nullopt;
+    }
   }
   return std::string("unknown parameter kind");
 }
@@ -106,6 +123,15 @@ std::string toml_text(const ParameterValue& value) {
         s += (i ? ", " : "") + table[i].first + " = " + (*this)(table[i].second);
       }
       return s + " }";
+    }
+    std::string operator()(const NumberMatrix& rows) const {
+      std::string s = "[";
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        s += i ? ", [" : "[";
+        for (std::size_t j = 0; j < rows[i].size(); ++j) s += (j ? ", " : "") + (*this)(rows[i][j]);
+        s += "]";
+      }
+      return s + "]";
     }
   };
   return std::visit(Visitor{}, value);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "aero/app/config.hpp"
+#include "aero/app/config_options.hpp"
 #include "aero/core/frequency_response.hpp"
 #include "aero/core/root_locus.hpp"
 #include "aero/core/step_metrics.hpp"
@@ -54,8 +55,7 @@ class AnalyzeCommand {
   int run() const;
 
  private:
-  std::string config_file_;
-  std::vector<std::string> assignments_;
+  ConfigOptions config_;
   std::string out_dir_ = "out/analyze";
   bool json_ = false;
   CLI::App* cmd_ = nullptr;

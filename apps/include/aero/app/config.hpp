@@ -23,6 +23,18 @@
 
 namespace aero::app {
 
+/// controller.type = "state-space": the matrices as written (`activeaero design` writes them).
+/// Units: the state is the controller's own (a designed observer's states carry the plant's
+/// units); e in N of traction, v in N·m of torque, so C·(sI − A)⁻¹·B + D is in N·m per N.
+struct StateSpaceControllerConfig {
+  NumberMatrix a;   ///< A, n×n [1/s].
+  NumberMatrix b;   ///< B, n×1 (input e [N]).
+  NumberMatrix c;   ///< C, 1×n (output v [N·m]).
+  double d{0.0};    ///< D [N·m/N].
+  NumberMatrix br;  ///< B_r, n×1 or empty (input r [N]): the reference path of a 2-DOF design.
+  double dr{0.0};   ///< D_r [N·m/N].
+};
+
 struct ControllerConfig {
   /// Controller in the loop (kControllerTypeNames: "none" = open loop, "pid", "pid-pd", "notch",
   /// "double-notch"). Default: the report's final design (seed_model.md), double notch.
@@ -42,6 +54,7 @@ struct ControllerConfig {
   AntiWindup anti_windup{AntiWindup::kNone};
   NotchStage notch1{0.06, 52.0, 52.0};  ///< Aero notch (seed_model.md: ζ₁ 0.06, ω₁ 52 rad/s, p₁ 52 rad/s).
   NotchStage notch2{0.05, 14.0, 6.4};   ///< Suspension notch (seed_model.md: ζ₂ 0.05, ω₂ 14 rad/s, p₂ 6.4 rad/s).
+  StateSpaceControllerConfig state_space;  ///< controller.type = "state-space" (default: empty, none given).
 };
 
 struct ActuatorConfig {
@@ -98,8 +111,12 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Builds the effective configuration: defaults, then `file` (if any), then each `--set`
-/// assignment ("section.key=value"; the value is TOML, or a bare string). Throws ConfigError.
+/// Builds the effective configuration: defaults, then each of `files` in order (a later file
+/// overrides what an earlier one set, key by key: `-c configs/high-fidelity.toml -c
+/// design/controller.toml`), then each `--set` assignment ("section.key=value"; the value is TOML,
+/// or a bare string). The cross-key checks run once, after the last layer. Throws ConfigError.
+[[nodiscard]] Config load_config(const std::vector<std::string>& files, const std::vector<std::string>& assignments);
+/// The same with at most one file.
 [[nodiscard]] Config load_config(const std::optional<std::string>& file, const std::vector<std::string>& assignments);
 
 /// The full configuration as TOML, one commented line per key (unit, doc and source).

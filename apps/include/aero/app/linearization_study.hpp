@@ -198,7 +198,7 @@ void fit_small_amplitude(LinearizationStudy& study);
 
 /// `activeaero study linearization` options, as parsed by the CLI.
 struct LinearizationCommand {
-  std::optional<std::string> config_file;
+  std::vector<std::string> config_files;  ///< -c, in order (later override earlier).
   std::vector<std::string> assignments;
   std::vector<std::string> sweeps;
   double threshold_pct{5.0};

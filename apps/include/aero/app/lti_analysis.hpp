@@ -4,6 +4,7 @@
 // Bode, Nyquist and root-locus CSV + PNG files (gnuplot pngcairo), staged in an OutputFileSet.
 #pragma once
 
+#include "aero/app/config_options.hpp"
 #include "aero/app/output_files.hpp"
 #include "aero/core/frequency_response.hpp"
 #include "aero/core/root_locus.hpp"
@@ -64,8 +65,8 @@ class LtiAnalysisCommands {
 
  private:
   struct Options {
-    std::string num, den, config_file;
-    std::vector<std::string> assignments;
+    std::string num, den;
+    ConfigOptions config;
     bool loop = false;
     bool json = false;
     std::string out_dir = "out/lti";

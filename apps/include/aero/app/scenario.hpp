@@ -54,7 +54,10 @@ struct ScenarioSetup {
   models::VehicleLayout layout;                ///< State layout of the plant.
   Linearization linearization;                 ///< About the trim point, all four inputs.
   bool closed_loop{false};
-  std::optional<TransferFunction> controller;  ///< C(s) in closed loop.
+  std::optional<TransferFunction> controller;  ///< C(s) in closed loop (on the error e).
+  /// controller.type = "state-space": the configured matrices (K applied), which the loop runs
+  /// instead of a canonical realisation of C(s), with the 2-DOF reference path if given.
+  std::optional<ControllerRealization> realization;
   double prefilter{1.0};                       ///< F, after resolving "auto".
   double feedback_gain{1.0};                   ///< H.
   std::function<double(double t)> demand_N;    ///< r(t) (closed loop) — zero in open loop.

@@ -3,7 +3,7 @@
 //   r(t) ──F──►(+)── e ──► C(s) ── v ──► u = u_trim + v·e_c ──► plant ──┬── y = g_m(x, u) − y_trim
 //              (−)▲                                                      │
 //                 └──────────────────────── H ◄─────────────────────────┘
-//   e = F·r − H·y,  controller  x_c' = A_c x_c + B_c e,  v = C_c x_c + D_c e,
+//   e = F·r − H·y,  controller  x_c' = A_c x_c + B_c e + B_r r,  v = C_c x_c + D_c e + D_r r,
 // with plant and controller states in one vector z = [x; x_c], so any integrator solves the loop.
 // An optional limit clamps the applied input, u_c = clamp(u_trim,c + v, min, max), with a choice
 // of anti-windup for the controller's states, and events at the saturation boundaries.
@@ -57,6 +57,12 @@ struct LoopSpec {
   int measured_output{0};          ///< Plant output fed back.
   double output_trim{0.0};         ///< y_m at the operating point; the loop regulates y_m − y_trim.
   StateSpace controller;           ///< SISO and proper (use to_state_space of a TransferFunction).
+  /// Optional two-degree-of-freedom terms: the reference also enters the controller directly,
+  /// x_c' = A_c x_c + B_c e + B_r r,  v = C_c x_c + D_c e + D_r r (e.g. an observer that is told
+  /// the demand). Empty B_r and D_r = 0: the one-degree-of-freedom loop, C(s) acting on e alone.
+  /// The loop gain H·C·G, and so every margin, is the same either way.
+  Vector controller_reference_input;
+  double controller_reference_feedthrough{0.0};
   double prefilter{1.0};           ///< F.
   double feedback_gain{1.0};       ///< H.
   std::function<double(double t)> reference;  ///< r(t).
@@ -100,6 +106,13 @@ struct ClosedLoop {
 
 /// T(s) = F·C·G/(1 + H·C·G) of a SISO plant G and controller C, normalised.
 [[nodiscard]] TransferFunction closed_loop_transfer_function(const TransferFunction& controller,
+                                                             const TransferFunction& plant, double prefilter,
+                                                             double feedback_gain);
+
+/// The same with a two-degree-of-freedom controller: v = C(s)·e + C_r(s)·r, so
+/// T(s) = G·(F·C + C_r)/(1 + H·C·G); C_r = 0 gives the one above.
+[[nodiscard]] TransferFunction closed_loop_transfer_function(const TransferFunction& controller,
+                                                             const TransferFunction& reference_path,
                                                              const TransferFunction& plant, double prefilter,
                                                              double feedback_gain);
 

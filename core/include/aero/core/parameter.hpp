@@ -25,8 +25,11 @@ namespace aero {
 /// A table of positive numbers by name, in the order written (e.g. per-state tolerances).
 using NamedNumbers = std::vector<std::pair<std::string, double>>;
 
+/// A matrix of numbers, row by row (every row the same length); {} = empty.
+using NumberMatrix = std::vector<std::vector<double>>;
+
 /// A parameter's value. An "auto" number is the string "auto".
-using ParameterValue = std::variant<double, long, bool, std::string, NamedNumbers>;
+using ParameterValue = std::variant<double, long, bool, std::string, NamedNumbers, NumberMatrix>;
 
 enum class ParameterKind {
   kNumber,        ///< A finite double inside `bounds`.
@@ -35,6 +38,7 @@ enum class ParameterKind {
   kChoice,        ///< One of `choices`.
   kNumberOrAuto,  ///< A finite double inside `bounds`, or the string "auto".
   kNamedNumbers,  ///< A table name = number, every number finite and inside `bounds`.
+  kMatrix,        ///< An array of rows [[a, b], [c, d]], rectangular, every number finite and inside `bounds`.
 };
 
 /// An interval of the real line; each end open or closed; infinite ends are always open.
@@ -63,7 +67,7 @@ struct ParameterDescriptor {
   std::string key;     ///< "section.name", the TOML key.
   ParameterKind kind{ParameterKind::kNumber};
   std::string unit;    ///< SI unit in ASCII ("m/s", "N*m", "kg*m^2"), "-" dimensionless, "" for choices and flags.
-  Bounds bounds;       ///< Allowed numbers (kNumber, kInteger, kNumberOrAuto, kNamedNumbers).
+  Bounds bounds;       ///< Allowed numbers (kNumber, kInteger, kNumberOrAuto, kNamedNumbers, kMatrix).
   std::vector<std::string> choices;  ///< Allowed strings (kChoice), from the enum's name table.
   std::string doc;     ///< What it is, one line.
   std::string source;  ///< Where the default value comes from.
@@ -118,6 +122,13 @@ template <class Owner, class Ref>
                                                           std::string doc, std::string source, Ref ref) {
   return parameter_detail::scalar<Owner, double>(std::move(key), ParameterKind::kNumber, std::move(unit), bounds,
                                                  std::move(doc), std::move(source), ref);
+}
+
+template <class Owner, class Ref>
+[[nodiscard]] ParameterDescriptor<Owner> matrix_parameter(std::string key, std::string unit, std::string doc,
+                                                          std::string source, Ref ref) {
+  return parameter_detail::scalar<Owner, NumberMatrix>(std::move(key), ParameterKind::kMatrix, std::move(unit),
+                                                       any_finite(), std::move(doc), std::move(source), ref);
 }
 
 template <class Owner, class Ref>

@@ -1,0 +1,67 @@
+// `activeaero design`: a controller for the configured plant, from its linearisation, written as
+// a config fragment (DIR/controller.toml) that the other commands read as a second -c.
+//
+// Method lqi (core/lq_design.hpp): LQ servo with integral action on the traction error and a
+// Kalman-filter observer, two degrees of freedom (the observer is told the demand). Its weights
+// are set in engineering terms, normalised by the plant's DC gain G0 = |ΔF_f/τ̃ (0)| [N per N·m]
+// so that they mean the same at every speed:
+//   ρ = 1 per (N·m)²,  q_i = ρ·(ω_i/G0)²   (ω_i: the integral action's bandwidth on a static plant)
+//   q_y = ρ·(w_y/G0)²                      (w_y: weight on the traction deviation itself)
+//   σ_y² = 1 N²·s,  σ_u² = β²·σ_y²/G0²     (β: input disturbance against measurement noise; large
+//                                           β = fast observer, the full-state loop recovered)
+#pragma once
+
+#include "aero/app/config.hpp"
+#include "aero/app/config_options.hpp"
+#include "aero/core/lq_design.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace aero::app {
+
+struct DesignTuning {
+  double integral_bandwidth_rad_per_s{8.0};  ///< ω_i [rad/s].
+  double output_weight{0.0};                 ///< w_y [-].
+  double recovery{100.0};                    ///< β [-].
+  double state_noise{1e-9};                  ///< σ_x² relative (LqiWeights::state_noise) [-].
+  bool two_degrees_of_freedom{true};
+};
+
+/// The design at the configured operating point: the plant's SISO linearisation, the weights
+/// and the controller.
+struct ControllerDesign {
+  double speed_m_per_s{0.0};
+  double dc_gain_N_per_N_m{0.0};  ///< G0.
+  StateSpace plant;               ///< τ̃ → ΔF_f at the trim point.
+  LqiWeights weights;
+  LqiDesign design;
+};
+
+/// Throws ConfigError when the plant has no authority at the trim point (G0 ≈ 0) and
+/// std::runtime_error (care's) when the Riccati equations have no stabilising solution.
+[[nodiscard]] ControllerDesign design_controller(const Config& config, const DesignTuning& tuning);
+
+/// The [controller] fragment for `design`, with a header naming how it was made.
+[[nodiscard]] std::string controller_toml(const ControllerDesign& d, const std::string& provenance);
+
+/// The `design` subcommand.
+class DesignCommand {
+ public:
+  void add_to(CLI::App& app);
+  [[nodiscard]] bool selected() const { return cmd_ != nullptr && *cmd_; }
+  int run() const;
+
+ private:
+  ConfigOptions config_;
+  DesignTuning tuning_;
+  std::string method_{"lqi"};
+  std::string out_dir_{"out/design"};
+  bool json_{false};
+  CLI::App* cmd_{nullptr};
+};
+
+}  // namespace aero::app

@@ -1,0 +1,48 @@
+// LQI: a linear-quadratic servo with integral action on the tracking error and a Kalman-filter
+// observer, for a SISO plant x' = Ax + Bu, y = Cx (no feedthrough).
+//
+// Regulator on the augmented state z = [x; x_i], x_i' = r − y:
+//   minimise ∫ q_y·y² + q_i·x_i² + ρ·u² dt  ⇒  u = −K_x x − k_i x_i  (lqr on [[A, 0], [−C, 0]], [B; 0])
+// Observer (steady-state Kalman gain L, lqe): process noise W = σ_u²·BBᵀ + σ_x²·I (a disturbance
+// entering with the input, plus a small white noise on every state so that W > 0), measurement
+// noise V = σ_y². Large σ_u²/σ_y² moves the observer's poles out and recovers the full-state loop's
+// robustness at the plant input (loop transfer recovery), at the price of noise gain.
+// The controller, in the loop's form x_c' = A_c x_c + B_c e + B_r r, v = C_c x_c (e = r − y):
+//   x_c = [x̂; x_i],  A_c = [[A − BK_x − LC, −B k_i], [0, 0]],  B_c = [−L; 1],  C_c = [−K_x, −k_i]
+// and B_r = [L; 0] when the observer is told the demand (two degrees of freedom: it sees y = r − e,
+// and the demand enters the loop only through the integrator, so the reference response has no
+// zeros of the observer); B_r = 0 gives the one-degree-of-freedom controller C(s) on e alone,
+// whose observer sees −e. The loop gain C·G, so every margin, is the same for both.
+// The design runs on the plant balanced by a diagonal state scaling (SLICOT TB01ID), so x̂ is in
+// those scaled coordinates; the controller's input–output behaviour does not depend on them.
+#pragma once
+
+#include "aero/core/controllers.hpp"
+#include "aero/core/lqr.hpp"
+#include "aero/core/lti.hpp"
+
+namespace aero {
+
+struct LqiWeights {
+  double output_weight{0.0};       ///< q_y on y² [1/unit(y)²].
+  double integral_weight{1.0};     ///< q_i on x_i² = (∫(r − y)dt)² [1/(unit(y)²·s²)].
+  double input_weight{1.0};        ///< ρ on u² [1/unit(u)²].
+  double input_noise{1.0};         ///< σ_u², input-disturbance intensity [unit(u)²·s].
+  double state_noise{1e-9};        ///< σ_x², on every state, relative to σ_u²·max|B|² [-].
+  double measurement_noise{1.0};   ///< σ_y², measurement-noise intensity [unit(y)²·s].
+  bool reference_to_observer{true};  ///< Two degrees of freedom (B_r = [L; 0]).
+};
+
+struct LqiDesign {
+  ControllerRealization controller;
+  RiccatiSolution regulator;          ///< On the augmented state: K = [K_x, k_i], poles of the full-state loop.
+  Matrix observer_gain;               ///< L (n×1).
+  ComplexVector observer_poles;       ///< eig(A − LC).
+};
+
+/// Throws std::invalid_argument for a plant that is not SISO, has feedthrough, or bad weights
+/// (q_i, ρ, σ_y² must be > 0; q_y, σ_u² ≥ 0), and std::runtime_error (care's) when a Riccati
+/// equation has no stabilising solution (e.g. a plant zero at s = 0: integral action cannot work).
+[[nodiscard]] LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& weights);
+
+}  // namespace aero
