@@ -4,7 +4,8 @@ add_library(aero_models
   src/vehicle_plant.cpp
   src/vehicle_system.cpp
   src/vehicle_parameters.cpp
+  src/traction_capacity.cpp
 )
 add_library(aero::models ALIAS aero_models)
 target_include_directories(aero_models PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(aero_models PUBLIC aero::core PRIVATE fmt::fmt $<BUILD_INTERFACE:aero::build_flags>)
+target_link_libraries(aero_models PUBLIC aero::core PRIVATE fmt::fmt Boost::headers $<BUILD_INTERFACE:aero::build_flags>)

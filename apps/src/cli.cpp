@@ -272,7 +272,8 @@ void add_config_commands(CLI::App& app, Cli& c) {
 }
 
 void add_model_commands(CLI::App& app, Cli& c) {
-  c.trim_cmd = app.add_subcommand("trim", "operating point: angle, torque, downforce, drag, normal force, traction");
+  c.trim_cmd = app.add_subcommand(
+      "trim", "operating point: angle, torque, downforce, drag, normal force, traction, traction capacity");
   c.common.add_to(c.trim_cmd);
   c.trim_cmd->add_flag("--json", c.json, "print JSON instead of text");
 
@@ -472,7 +473,13 @@ int dispatch(const Cli& c) {
   }
   if (*c.trim_cmd) {
     const models::VehicleTrim trim = models::vehicle_trim(config.plant);
-    return report(c.json, [&] { return trim_json(config, trim); }, [&] { return trim_text(config, trim); });
+    const CapacityReport capacity = make_capacity_report(config);
+    const auto json = [&] {
+      nlohmann::json j = trim_json(config, trim);
+      j["capacity"] = capacity_json(capacity);
+      return j;
+    };
+    return report(c.json, json, [&] { return trim_text(config, trim) + capacity_text(capacity); });
   }
   if (*c.lin_cmd) {
     const LinearizationReport r = make_linearization_report(config);

@@ -159,6 +159,96 @@ nlohmann::json trim_json(const Config& config, const models::VehicleTrim& trim) 
   return j;
 }
 
+CapacityReport make_capacity_report(const Config& config) {
+  const models::TractionLimits limits = traction_limits(config.actuator);
+  CapacityReport r;
+  r.capacity = models::traction_capacity(config.plant, limits, config.plant.base.speed_m_per_s);
+  if (config.plant.vehicle.speed_profile == models::SpeedProfile::kBraking) {
+    r.braking_zero = models::demand_speed_range(config.plant, limits, 0.0);
+    r.braking_half = models::demand_speed_range(config.plant, limits, 0.5 * r.capacity.increase.traction_delta_N);
+  }
+  return r;
+}
+
+namespace {
+
+std::string flap_point_text(const std::string& what, const models::SteadyFlapPoint& point) {
+  return fmt::format("  {:<36} {:>10.4f}  at alpha = {:.6f} rad ({:.3f} deg), limited by: {}\n", what,
+                     point.traction_delta_N, point.alpha_rad, point.alpha_rad * kRadToDeg, models::to_string(point.limit));
+}
+
+std::string braking_text(const models::DemandSpeedRange& r, const std::string& what) {
+  if (!r.deliverable_at_nominal) {
+    return fmt::format("    {} ({:.4g} N): not deliverable even at {} m/s\n", what, r.demand_N, r.nominal_speed_m_per_s);
+  }
+  return fmt::format("    {} ({:.4g} N): deliverable down to v = {:.2f} m/s{}\n", what, r.demand_N,
+                     r.lowest_speed_m_per_s,
+                     r.lowest_speed_m_per_s > r.floor_speed_m_per_s
+                         ? fmt::format(" (below it the flap's largest dF_f is smaller; limited by: {})",
+                                       models::to_string(r.limit_at_lowest))
+                         : std::string(" (the braking floor)"));
+}
+
+nlohmann::json flap_point_json(const models::SteadyFlapPoint& point) {
+  return {{"alpha_rad", point.alpha_rad},           {"traction_delta_N", point.traction_delta_N},
+          {"downforce_N", point.downforce_N},       {"hold_torque_N_m", point.hold_torque_N_m},
+          {"motor_current_A", point.motor_current_A}, {"limit", models::to_string(point.limit)}};
+}
+
+nlohmann::json braking_json(const models::DemandSpeedRange& r) {
+  return {{"demand_N", r.demand_N},
+          {"deliverable_at_nominal", r.deliverable_at_nominal},
+          {"lowest_speed_m_per_s", json_number(r.lowest_speed_m_per_s)},
+          {"limit_at_lowest", models::to_string(r.limit_at_lowest)}};
+}
+
+}  // namespace
+
+std::string capacity_text(const CapacityReport& report) {
+  const models::TractionEnvelope& e = report.capacity;
+  std::string out = fmt::format(
+      "Traction capacity at v = {} m/s (steady state, the flap held by the motor; dF_f against this trim)\n",
+      e.speed_m_per_s);
+  out += flap_point_text("largest additional traction dF_f [N]", e.increase);
+  out += flap_point_text("largest reduction dF_f [N]", e.reduction);
+  out += fmt::format("  {:<36} {:.6f} .. {:.6f} (lower end: {}, upper end: {})\n", "holdable flap range [rad]",
+                     e.lowest.alpha_rad, e.highest.alpha_rad, models::to_string(e.lowest.limit),
+                     models::to_string(e.highest.limit));
+  out += fmt::format("  {:<36} {:.6g} (set by: {})\n", "holdable torque [N*m]", e.holdable_torque_N_m,
+                     std::isinf(e.holdable_torque_N_m) ? std::string("nothing, ideal unlimited motor")
+                                                       : models::to_string(e.motor_limit));
+  out += fmt::format("  at the largest dF_f: hold torque {:.4g} N*m, motor current {:.4g} A, downforce {:.2f} N\n",
+                     e.increase.hold_torque_N_m, e.increase.motor_current_A, e.increase.downforce_N);
+  if (report.braking_zero && report.braking_half) {
+    out += fmt::format("  braking from {} to {} m/s, dF_f against the trim at {} m/s:\n",
+                       report.braking_zero->nominal_speed_m_per_s, report.braking_zero->floor_speed_m_per_s,
+                       report.braking_zero->nominal_speed_m_per_s);
+    out += braking_text(*report.braking_zero, "no loss of traction");
+    out += braking_text(*report.braking_half, "half the capacity");
+  }
+  return out;
+}
+
+nlohmann::json capacity_json(const CapacityReport& report) {
+  const models::TractionEnvelope& e = report.capacity;
+  nlohmann::json j = {{"speed_m_per_s", e.speed_m_per_s},
+                      {"max_traction_delta_N", e.increase.traction_delta_N},
+                      {"min_traction_delta_N", e.reduction.traction_delta_N},
+                      {"increase", flap_point_json(e.increase)},
+                      {"reduction", flap_point_json(e.reduction)},
+                      {"lowest", flap_point_json(e.lowest)},
+                      {"highest", flap_point_json(e.highest)},
+                      {"holdable_torque_N_m", json_number(e.holdable_torque_N_m)},
+                      {"motor_limit", models::to_string(e.motor_limit)}};
+  if (report.braking_zero && report.braking_half) {
+    j["braking"] = {{"nominal_speed_m_per_s", report.braking_zero->nominal_speed_m_per_s},
+                    {"floor_speed_m_per_s", report.braking_zero->floor_speed_m_per_s},
+                    {"no_loss", braking_json(*report.braking_zero)},
+                    {"half_capacity", braking_json(*report.braking_half)}};
+  }
+  return j;
+}
+
 LinearizationReport make_linearization_report(const Config& config) {
   LinearizationReport r;
   const ScenarioSetup setup = make_setup(config);

@@ -236,6 +236,10 @@ models::HardStopParameters hard_stops(const ActuatorConfig& actuator) {
   return {actuator.hard_stops, actuator.angle_min_rad, actuator.angle_max_rad, actuator.restitution};
 }
 
+models::TractionLimits traction_limits(const ActuatorConfig& actuator) {
+  return {hard_stops(actuator), actuator.torque_limit_N_m};
+}
+
 void ScenarioProblem::evaluate_signals(double t, VectorConstRef x, VectorRef values) const {
   problem.system()->evaluate_signals(t, x, values);
 }

@@ -6,9 +6,11 @@
 #include "aero/app/scenario.hpp"
 #include "aero/core/linearize.hpp"
 #include "aero/models/seed_plant.hpp"
+#include "aero/models/traction_capacity.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,6 +19,18 @@ namespace aero::app {
 
 [[nodiscard]] std::string trim_text(const Config& config, const models::VehicleTrim& trim);
 [[nodiscard]] nlohmann::json trim_json(const Config& config, const models::VehicleTrim& trim);
+
+/// What `activeaero trim` reports of the traction capacity (models/traction_capacity.hpp): the
+/// envelope at vehicle.speed_m_per_s and, when the car brakes (vehicle.speed_profile = "braking"),
+/// the speeds down to which no-loss (0 N) and half-capacity demands stay deliverable.
+struct CapacityReport {
+  models::TractionEnvelope capacity;
+  std::optional<models::DemandSpeedRange> braking_zero;  ///< Demand 0 N: where the room runs out.
+  std::optional<models::DemandSpeedRange> braking_half;  ///< Demand = half the capacity at v.
+};
+[[nodiscard]] CapacityReport make_capacity_report(const Config& config);
+[[nodiscard]] std::string capacity_text(const CapacityReport& report);
+[[nodiscard]] nlohmann::json capacity_json(const CapacityReport& report);
 
 /// True when every extension is off, so the plant is the seed plant and its closed form applies.
 [[nodiscard]] bool is_seed_plant(const models::VehiclePlantParameters& p);

@@ -15,6 +15,7 @@
 #include "aero/core/range_monitor.hpp"
 #include "aero/core/step_metrics.hpp"
 #include "aero/models/seed_plant.hpp"
+#include "aero/models/traction_capacity.hpp"
 #include "aero/models/vehicle_system.hpp"
 
 #include <functional>
@@ -62,6 +63,8 @@ struct ScenarioSetup {
 
 /// The hard stops of the configured actuator.
 [[nodiscard]] models::HardStopParameters hard_stops(const ActuatorConfig& actuator);
+/// The actuator's limits on the flap at steady state (stops and torque limit), for the traction capacity.
+[[nodiscard]] models::TractionLimits traction_limits(const ActuatorConfig& actuator);
 
 /// Trim, linearise, build the loop. Throws ConfigError / std::runtime_error with a clear message.
 [[nodiscard]] ScenarioSetup make_setup(const Config& config);
