@@ -155,13 +155,14 @@ void bind_trim_linearize(py::module_& m) {
           nlohmann::json j;
           {
             py::gil_scoped_release release;
-            j = app::trim_json(c, models::vehicle_trim(c.plant));
+            j = app::trim_report_json(c);
           }
           return to_python(j);
         },
         py::arg("config") = py::none(),
         "The operating point as a dict: the numbers of `activeaero trim --json` (alpha_rad, torque_N_m, "
-        "downforce_N, drag_N, normal_force_N, traction_N, ..., and the report's published values).");
+        "downforce_N, drag_N, normal_force_N, traction_N, ..., the report's published values, and the traction "
+        "capacity as \"capacity\").");
 
   py::class_<LinearizationResult>(m, "Linearization",
                                   "What linearize returns: `activeaero linearize --json` as NumPy arrays.")

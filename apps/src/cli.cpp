@@ -472,14 +472,7 @@ int dispatch(const Cli& c) {
     return 0;
   }
   if (*c.trim_cmd) {
-    const models::VehicleTrim trim = models::vehicle_trim(config.plant);
-    const CapacityReport capacity = make_capacity_report(config);
-    const auto json = [&] {
-      nlohmann::json j = trim_json(config, trim);
-      j["capacity"] = capacity_json(capacity);
-      return j;
-    };
-    return report(c.json, json, [&] { return trim_text(config, trim) + capacity_text(capacity); });
+    return report(c.json, [&] { return trim_report_json(config); }, [&] { return trim_report_text(config); });
   }
   if (*c.lin_cmd) {
     const LinearizationReport r = make_linearization_report(config);

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <stdexcept>
 
 #ifndef AERO_VERSION
 #define AERO_VERSION "unknown"
@@ -162,10 +163,15 @@ nlohmann::json trim_json(const Config& config, const models::VehicleTrim& trim) 
 CapacityReport make_capacity_report(const Config& config) {
   const models::TractionLimits limits = traction_limits(config.actuator);
   CapacityReport r;
-  r.capacity = models::traction_capacity(config.plant, limits, config.plant.base.speed_m_per_s);
-  if (config.plant.vehicle.speed_profile == models::SpeedProfile::kBraking) {
-    r.braking_zero = models::demand_speed_range(config.plant, limits, 0.0);
-    r.braking_half = models::demand_speed_range(config.plant, limits, 0.5 * r.capacity.increase.traction_delta_N);
+  try {
+    r.capacity = models::traction_capacity(config.plant, limits, config.plant.base.speed_m_per_s);
+    if (config.plant.vehicle.speed_profile == models::SpeedProfile::kBraking) {
+      r.braking_zero = models::demand_speed_range(config.plant, limits, 0.0);
+      r.braking_half = models::demand_speed_range(config.plant, limits, 0.5 * r.capacity->increase.traction_delta_N);
+    }
+  } catch (const std::invalid_argument& e) {
+    r = CapacityReport{};
+    r.unavailable = e.what();
   }
   return r;
 }
@@ -184,7 +190,7 @@ std::string braking_text(const models::DemandSpeedRange& r, const std::string& w
   return fmt::format("    {} ({:.4g} N): deliverable down to v = {:.2f} m/s{}\n", what, r.demand_N,
                      r.lowest_speed_m_per_s,
                      r.lowest_speed_m_per_s > r.floor_speed_m_per_s
-                         ? fmt::format(" (below it the flap's largest dF_f is smaller; limited by: {})",
+                         ? fmt::format(", where the largest dF_f (limited by: {}) falls to it",
                                        models::to_string(r.limit_at_lowest))
                          : std::string(" (the braking floor)"));
 }
@@ -205,7 +211,8 @@ nlohmann::json braking_json(const models::DemandSpeedRange& r) {
 }  // namespace
 
 std::string capacity_text(const CapacityReport& report) {
-  const models::TractionEnvelope& e = report.capacity;
+  if (!report.capacity) return fmt::format("Traction capacity: not available: {}\n", report.unavailable);
+  const models::TractionEnvelope& e = *report.capacity;
   std::string out = fmt::format(
       "Traction capacity at v = {} m/s (steady state, the flap held by the motor; dF_f against this trim)\n",
       e.speed_m_per_s);
@@ -230,8 +237,10 @@ std::string capacity_text(const CapacityReport& report) {
 }
 
 nlohmann::json capacity_json(const CapacityReport& report) {
-  const models::TractionEnvelope& e = report.capacity;
-  nlohmann::json j = {{"speed_m_per_s", e.speed_m_per_s},
+  if (!report.capacity) return {{"available", false}, {"reason", report.unavailable}};
+  const models::TractionEnvelope& e = *report.capacity;
+  nlohmann::json j = {{"available", true},
+                      {"speed_m_per_s", e.speed_m_per_s},
                       {"max_traction_delta_N", e.increase.traction_delta_N},
                       {"min_traction_delta_N", e.reduction.traction_delta_N},
                       {"increase", flap_point_json(e.increase)},
@@ -614,6 +623,16 @@ std::string simulation_text(const Config& config, const ScenarioResult& r) {
   out += "  solver statistics:\n";
   for (const PlantRun& run : r.runs) out += fmt::format("    {:<10} {}\n", run.plant, run.integration.brief_report());
   return out + warnings_text(r);
+}
+
+std::string trim_report_text(const Config& config) {
+  return trim_text(config, models::vehicle_trim(config.plant)) + capacity_text(make_capacity_report(config));
+}
+
+nlohmann::json trim_report_json(const Config& config) {
+  nlohmann::json j = trim_json(config, models::vehicle_trim(config.plant));
+  j["capacity"] = capacity_json(make_capacity_report(config));
+  return j;
 }
 
 }  // namespace aero::app

@@ -28,6 +28,16 @@ aero_cli_case(config_show_markdown ARGS config show --markdown EXIT 0
 aero_cli_case(solvers ARGS solvers EXIT 0 MATCH "cvode-bdf +yes")
 aero_cli_case(trim ARGS trim EXIT 0 MATCH "motor torque tau0 \\[N\\*m\\] +60.70")
 aero_cli_case(trim_json ARGS trim --json EXIT 0 MATCH "\"torque_N_m\": 60.70")
+# Issue 15: trim reports the traction capacity; on the high-fidelity car the flat-plate lift maximum
+# at 45 deg limits it (test_capacity checks the value against the plant's Newton steady state).
+aero_cli_case(trim_capacity ARGS trim -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml EXIT 0
+  MATCH "largest additional traction dF_f \\[N\\] +32\\.2288 +at alpha = 0\\.785398 rad \\(45\\.000 deg\\), limited by: lift maximum.*no loss of traction \\(0 N\\): deliverable down to v = 32\\.20 m/s")
+aero_cli_case(trim_capacity_json ARGS trim --json -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml EXIT 0
+  MATCH "\"capacity\": {.*\"max_traction_delta_N\": 32\\.228")
+# A torque limit below the trim torque (tau0 = 6.8035 N*m): the capacity is flagged, the trim still printed.
+aero_cli_case(trim_capacity_unavailable ARGS trim -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml
+  --set actuator.torque_limit_N_m=5 EXIT 0
+  MATCH "motor torque tau0.*Traction capacity: not available: .*needs tau0 = 6\\.80351 N\\*m, beyond what actuator\\.torque_limit_N_m allows")
 aero_cli_case(linearize ARGS linearize EXIT 0 MATCH "DC gain +: 19.69")
 aero_cli_case(linearize_json ARGS linearize --json EXIT 0 MATCH "\"transfer_function\"")
 # The default run: the report's double-notch loop at 10 N; linear rise 0.400 s / settling 0.602 s.

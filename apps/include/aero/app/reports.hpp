@@ -23,14 +23,22 @@ namespace aero::app {
 /// What `activeaero trim` reports of the traction capacity (models/traction_capacity.hpp): the
 /// envelope at vehicle.speed_m_per_s and, when the car brakes (vehicle.speed_profile = "braking"),
 /// the speeds down to which no-loss (0 N) and half-capacity demands stay deliverable.
+/// When the car has no steady-state envelope at its trim (the trim angle outside the stops with
+/// the stops off, or a trim the motor cannot hold), `capacity` is empty and `unavailable` says why.
 struct CapacityReport {
-  models::TractionEnvelope capacity;
+  std::optional<models::TractionEnvelope> capacity;
+  std::string unavailable;                               ///< The models' message when capacity is empty.
   std::optional<models::DemandSpeedRange> braking_zero;  ///< Demand 0 N: where the room runs out.
   std::optional<models::DemandSpeedRange> braking_half;  ///< Demand = half the capacity at v.
 };
 [[nodiscard]] CapacityReport make_capacity_report(const Config& config);
 [[nodiscard]] std::string capacity_text(const CapacityReport& report);
 [[nodiscard]] nlohmann::json capacity_json(const CapacityReport& report);
+
+/// `activeaero trim`: the trim point, then the traction capacity (text); as JSON, trim_json with
+/// a "capacity" object (capacity_json). The Python module's trim() returns the JSON.
+[[nodiscard]] std::string trim_report_text(const Config& config);
+[[nodiscard]] nlohmann::json trim_report_json(const Config& config);
 
 /// True when every extension is off, so the plant is the seed plant and its closed form applies.
 [[nodiscard]] bool is_seed_plant(const models::VehiclePlantParameters& p);
