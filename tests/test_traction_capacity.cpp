@@ -185,6 +185,29 @@ TEST_CASE("flat plate: the capacity grows with v squared at the same angle", "[c
   CHECK_THAT(e[1].increase.alpha_rad, WithinAbs(e[0].increase.alpha_rad, 1e-6));
 }
 
+TEST_CASE("strong load sensitivity: the friction law's own maximum limits the traction inside the range",
+          "[capacity][friction]") {
+  // μ₀·F_N·(1 + p_D2·(F_N − F_N0)/F_N0) peaks at F_N* = F_N0·(p_D2 − 1)/(2·p_D2) (d/dF_N = 0). With
+  // p_D2 = −0.9 and a light 60 kg corner at 60 m/s, F_N* − m·g lies between the trim lift and the
+  // flat plate's lift maximum, so the flap stops short of 45°, at F_L(α*) = F_N* − m·g on the
+  // rising side: α* = ½·asin(2·(F_N* − m·g)/(q·A·C_N90)).
+  VehiclePlantParameters p = flat_plate(60.0);
+  p.base.corner_mass_kg = 60.0;
+  p.tire.unsprung_mass_kg = 10.0;
+  p.tire.load_sensitivity = -0.9;
+  const double mu0 = p.base.friction_coefficient;
+  const double weight_N = p.base.corner_mass_kg * p.base.gravity_m_per_s2;
+  const double qa_cn = dynamic_force_N(p, 60.0) * p.aero.normal_force_coefficient_90;
+  const double f0 = qa_cn * std::sin(0.35) * std::cos(0.35) + weight_N;
+  const double f_star = f0 * (-0.9 - 1.0) / (2.0 * -0.9);
+  REQUIRE(f_star - weight_N < 0.5 * qa_cn);
+  const double alpha_star = 0.5 * std::asin(2.0 * (f_star - weight_N) / qa_cn);
+  const TractionEnvelope e = traction_capacity(p, stops(0.0, kPi / 2.0), 60.0);
+  CHECK(e.increase.limit == EnvelopeLimit::kFrictionMaximum);
+  CHECK_THAT(e.increase.alpha_rad, WithinAbs(alpha_star, 1e-6));
+  CHECK_THAT(e.increase.traction_delta_N, WithinRel(mu0 * (f_star * (1.0 - 0.9 * (f_star - f0) / f0) - f0), 1e-10));
+}
+
 TEST_CASE("seed law: lift rises with the angle, so the range's end sets the maximum", "[capacity][seed]") {
   const VehiclePlantParameters p;  // the seed plant: C_L = 2πα, trim at 45°, 40 m/s
   TractionLimits limits;            // stops off at 0 and π/2, no torque limit

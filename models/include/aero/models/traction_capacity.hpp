@@ -74,7 +74,7 @@ struct TractionEnvelope {
   double reference_speed_m_per_s{0.0}; ///< v_ref, the speed of the trim ΔF_f is measured from [m/s].
   double holdable_torque_N_m{0.0};     ///< min(τ_lim, η·N·K_t·min(I_max, V_sup/R)) [N·m]; +inf when unlimited.
   EnvelopeLimit motor_limit{EnvelopeLimit::kTorque};  ///< Which of torque, current, voltage sets it (torque when unlimited).
-  SteadyFlapPoint trim;                ///< At α₀, speed v (ΔF_f = 0 when v = v_ref).
+  SteadyFlapPoint trim;                ///< At α₀, speed v (ΔF_f = 0 when v = v_ref; not an edge, its limit unused).
   SteadyFlapPoint lowest;              ///< α_lo, the lower end of the holdable range, and what sets it.
   SteadyFlapPoint highest;             ///< α_hi, the upper end, and what sets it.
   SteadyFlapPoint increase;            ///< The angle of max ΔF_f and what limits it.
