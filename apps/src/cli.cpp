@@ -259,7 +259,8 @@ void add_config_commands(CLI::App& app, Cli& c) {
 }
 
 void add_model_commands(CLI::App& app, Cli& c) {
-  c.trim_cmd = app.add_subcommand("trim", "operating point: angle, torque, downforce, drag, normal force, traction");
+  c.trim_cmd = app.add_subcommand(
+      "trim", "operating point: angle, torque, downforce, drag, normal force, traction, traction capacity");
   c.common.add_to(c.trim_cmd);
   c.trim_cmd->add_flag("--json", c.json, "print JSON instead of text");
 
@@ -458,8 +459,7 @@ int dispatch(const Cli& c) {
     return 0;
   }
   if (*c.trim_cmd) {
-    const models::VehicleTrim trim = models::vehicle_trim(config.plant);
-    return report(c.json, [&] { return trim_json(config, trim); }, [&] { return trim_text(config, trim); });
+    return report(c.json, [&] { return trim_report_json(config); }, [&] { return trim_report_text(config); });
   }
   if (*c.lin_cmd) {
     const LinearizationReport r = make_linearization_report(config);
