@@ -145,7 +145,7 @@ std::string sweep_assignment(const SweepAxis& axis, double value) {
 
 Shard parse_shard(const std::string& text) {
   const auto slash = text.find('/');
-  const auto whole = [&text](const std::string& s, long& n) {
+  const auto whole = [](const std::string& s, long& n) {
     const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), n);
     return ec == std::errc() && end == s.data() + s.size() && !s.empty();
   };
