@@ -16,6 +16,8 @@ add_library(aero_app
   src/lti_plots.cpp
   src/analyze.cpp
   src/design.cpp
+  src/parallel.cpp
+  src/spec_study.cpp
   src/sweep_spec.cpp
   src/study_journal.cpp
   src/linearization_study.cpp

@@ -2,6 +2,7 @@
 
 #include "aero/app/analyze.hpp"
 #include "aero/app/design.hpp"
+#include "aero/app/spec_study.hpp"
 #include "aero/app/lti_analysis.hpp"
 #include "aero/app/config.hpp"
 #include "aero/app/config_options.hpp"
@@ -230,6 +231,7 @@ struct Cli {
   LtiAnalysisCommands lti_analysis;  // lti margin, bode, nyquist, rlocus
   AnalyzeCommand analyze;
   DesignCommand design;
+  SpecStudyCommand spec_study;
   LinearizationCommand linearization;
   std::vector<std::string> merge_dirs;
   std::string merge_out;
@@ -323,6 +325,7 @@ void add_study_commands(CLI::App& app, Cli& c) {
       ->capture_default_str();
   c.study_solvers_cmd->add_flag("--json", c.json, "print work_precision.json to stdout");
   add_linearization_study_commands(study_cmd, c);
+  c.spec_study.add_to(*study_cmd);
 }
 
 void add_lti_input(CLI::App* sub, LtiInput& in) {
@@ -446,6 +449,7 @@ int dispatch(const Cli& c) {
   if (c.lti_analysis.selected()) return c.lti_analysis.run();
   if (c.analyze.selected()) return c.analyze.run();
   if (c.design.selected()) return c.design.run();
+  if (c.spec_study.selected()) return c.spec_study.run();
   if (*c.study_merge_cmd) return run_merge_command(c.merge_dirs, c.merge_out, c.json);
   if (*c.study_linearization_cmd) {
     LinearizationCommand command = c.linearization;
@@ -485,7 +489,8 @@ int run_cli(int argc, char** argv) {
   cli.design.add_to(app);
   if (const std::optional<int> done = parse(app, argc, argv)) return *done;
   // The long-running commands stop cleanly on SIGINT/SIGTERM; the others keep the default action.
-  if (*cli.sim_cmd || *cli.study_solvers_cmd || *cli.study_linearization_cmd || *cli.study_merge_cmd) {
+  if (*cli.sim_cmd || *cli.study_solvers_cmd || *cli.study_linearization_cmd || *cli.study_merge_cmd ||
+      cli.spec_study.selected()) {
     install_interrupt_handlers();
   }
   try {

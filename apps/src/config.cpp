@@ -67,7 +67,7 @@ std::vector<Descriptor> controller_keys() {
   const std::string ss_source = "none given: written by `activeaero design`";
   return {
       choice_parameter<Config>("controller.type", kControllerTypeNames,
-                               "none = open loop (torque step); pid, pid-pd, notch, double-notch, state-space",
+                               "none = open loop (torque step); pid, pid-pd, notch, double-notch, state-space, scheduled",
                                "the report's final design, seed_model.md", AERO_FIELD(controller.type)),
       number_parameter<Config>("controller.gain", "N*m/N", any_finite(), "overall controller gain K",
                                "seed_model.md double-notch design: 0.400 s rise, 0.602 s settling",
@@ -126,6 +126,10 @@ std::vector<Descriptor> controller_keys() {
       number_parameter<Config>("controller.ss_dr", "N*m/N", any_finite(),
                                "state-space controller D_r: the demand r straight to v (2-DOF)", ss_source,
                                AERO_FIELD(controller.state_space.dr)),
+      matrix_parameter<Config>("controller.schedule_speeds_m_per_s", "m/s",
+                               "scheduled: the design speeds, increasing (ss_a, ss_b, ss_br stack one block per speed, "
+                               "ss_c one row per speed)",
+                               ss_source, AERO_FIELD(controller.state_space.schedule_speeds)),
   };
 }
 
@@ -328,10 +332,16 @@ NamedNumbers read_named_numbers(const Descriptor& d, const toml::table& table, c
   return out;
 }
 
-/// An array of arrays of numbers, row by row (the shape is check_value's).
+/// An array of arrays of numbers, row by row (the shape is check_value's); a flat array of numbers
+/// is one row.
 template <class TypeError>
 NumberMatrix read_matrix(const toml::array& rows, const TypeError& type_error) {
   NumberMatrix out;
+  if (!rows.empty() && std::all_of(rows.begin(), rows.end(), [](const toml::node& x) { return x.is_number(); })) {
+    std::vector<double> row;
+    for (const toml::node& x : rows) row.push_back(*x.value<double>());
+    return {row};
+  }
   for (const toml::node& row : rows) {
     if (!row.is_array()) throw type_error();
     std::vector<double> numbers;

@@ -16,17 +16,6 @@
 namespace aero::app {
 namespace {
 
-/// The plant seen by the controller: τ̃ (motor torque command) → ΔF_f (additional traction).
-StateSpace traction_plant(const Linearization& lin) {
-  StateSpace g;
-  g.A = lin.system.A;
-  g.B = lin.system.B.col(models::vehicle::kTorqueCommand);
-  g.C = lin.system.C.row(models::vehicle::kTractionDelta);
-  g.D = Matrix::Constant(1, 1, lin.system.D(models::vehicle::kTractionDelta, models::vehicle::kTorqueCommand));
-  g.state_names = lin.system.state_names;
-  return g;
-}
-
 NumberMatrix rows_of(const Matrix& m) {
   NumberMatrix out(static_cast<std::size_t>(m.rows()));
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
@@ -41,12 +30,6 @@ nlohmann::json complex_json(const ComplexVector& poles) {
   return out;
 }
 
-double slowest(const ComplexVector& poles) {
-  double worst = -std::numeric_limits<double>::infinity();
-  for (const Complex& p : poles) worst = std::max(worst, p.real());
-  return worst;
-}
-
 /// The configuration with the designed controller read back from its own fragment, as
 /// `-c DIR/controller.toml` reads it.
 Config with_controller(const Config& config, const std::string& fragment) {
@@ -58,13 +41,23 @@ Config with_controller(const Config& config, const std::string& fragment) {
 
 }  // namespace
 
-ControllerDesign design_controller(const Config& config, const DesignTuning& tuning) {
+StateSpace traction_plant(const Config& config) {
   Config open = config;
   open.controller.type = ControllerType::kNone;
-  const ScenarioSetup setup = make_setup(open);
+  const Linearization lin = make_setup(open).linearization;
+  StateSpace g;
+  g.A = lin.system.A;
+  g.B = lin.system.B.col(models::vehicle::kTorqueCommand);
+  g.C = lin.system.C.row(models::vehicle::kTractionDelta);
+  g.D = Matrix::Constant(1, 1, lin.system.D(models::vehicle::kTractionDelta, models::vehicle::kTorqueCommand));
+  g.state_names = lin.system.state_names;
+  return g;
+}
+
+ControllerDesign design_controller(const Config& config, const DesignTuning& tuning, const Vector& scaling) {
   ControllerDesign d;
   d.speed_m_per_s = config.plant.base.speed_m_per_s;
-  d.plant = traction_plant(setup.linearization);
+  d.plant = traction_plant(config);
   d.dc_gain_N_per_N_m = std::abs(d.plant.dc_gain()(0, 0));
   const models::FlapAuthority authority = models::flap_authority(config.plant, config.plant.base.trim_angle_rad);
   if (!authority.has_authority() || !(d.dc_gain_N_per_N_m > 0.0)) {
@@ -77,32 +70,73 @@ ControllerDesign design_controller(const Config& config, const DesignTuning& tun
   d.weights.input_weight = 1.0;
   d.weights.integral_weight = std::pow(tuning.integral_bandwidth_rad_per_s / g0, 2);
   d.weights.output_weight = std::pow(tuning.output_weight / g0, 2);
+  d.weights.state_weight = tuning.state_weight;
   d.weights.measurement_noise = 1.0;
   d.weights.input_noise = std::pow(tuning.recovery / g0, 2);
   d.weights.state_noise = tuning.state_noise;
   d.weights.reference_to_observer = tuning.two_degrees_of_freedom;
-  d.design = design_lqi(d.plant, d.weights);
+  d.design = design_lqi(d.plant, d.weights, scaling);
   return d;
 }
 
-std::string controller_toml(const ControllerDesign& d, const std::string& provenance) {
-  const ControllerRealization& k = d.design.controller;
+namespace {
+
+/// The designs' matrices stacked block by block (scheduled) or the one design's.
+Matrix stacked(const std::vector<ControllerDesign>& designs, Matrix (*part)(const ControllerRealization&)) {
+  std::vector<Matrix> blocks;
+  Eigen::Index rows = 0;
+  for (const ControllerDesign& d : designs) {
+    blocks.push_back(part(d.design.controller));
+    rows += blocks.back().rows();
+  }
+  Matrix out(rows, blocks.front().cols());
+  Eigen::Index at = 0;
+  for (const Matrix& b : blocks) {
+    out.middleRows(at, b.rows()) = b;
+    at += b.rows();
+  }
+  return out;
+}
+
+Matrix part_a(const ControllerRealization& k) { return k.feedback.A; }
+Matrix part_b(const ControllerRealization& k) { return k.feedback.B; }
+Matrix part_c(const ControllerRealization& k) { return k.feedback.C; }
+Matrix part_br(const ControllerRealization& k) { return k.reference_input; }
+
+}  // namespace
+
+std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance) {
+  const ControllerRealization& k = designs.front().design.controller;
+  const bool scheduled = designs.size() > 1;
+  std::string speeds, gains;
+  std::vector<double> speed_row;
+  for (const ControllerDesign& d : designs) {
+    speeds += fmt::format("{}{}", speeds.empty() ? "" : ", ", d.speed_m_per_s);
+    gains += fmt::format("{}{:.6g}", gains.empty() ? "" : ", ", d.dc_gain_N_per_N_m);
+    speed_row.push_back(d.speed_m_per_s);
+  }
   std::string out = fmt::format(
       "# ActiveAero controller: LQI (integral action on the traction error) with a Kalman-filter observer, {}.\n"
       "# Designed by `{}`\n"
-      "# on the linearisation at vehicle.speed_m_per_s = {} m/s (G0 = {:.6g} N per N*m); {} controller states\n"
+      "# on the linearisation at vehicle.speed_m_per_s = {} m/s (G0 = {} N per N*m); {} controller states\n"
       "# (the observer's, in the balanced plant's scaled state units, then the integral of the traction error [N*s]).\n"
+      "{}"
       "# Read it back as a later config file: activeaero simulate -c PLANT.toml -c controller.toml\n\n[controller]\n",
       k.two_degrees_of_freedom() ? "two degrees of freedom (the observer is told the demand)"
                                  : "one degree of freedom (C(s) on the error)",
-      provenance, d.speed_m_per_s, d.dc_gain_N_per_N_m, k.feedback.n_states());
-  out += "type = \"state-space\"\ngain = 1.0\nprefilter = 1.0  # integral action: the loop settles on the demand\n";
+      provenance, speeds, gains, k.feedback.n_states(),
+      scheduled ? "# Scheduled: interpolated linearly on the measured speed, held beyond the end speeds; ss_a, ss_b and\n"
+                  "# ss_br stack one block per speed, ss_c one row per speed.\n"
+                : "");
+  out += fmt::format("type = \"{}\"\ngain = 1.0\n", scheduled ? "scheduled" : "state-space");
+  out += "prefilter = 1.0  # integral action: the loop settles on the demand\n";
   out += "anti_windup = \"none\"\n";
-  out += "ss_a = " + toml_text(rows_of(k.feedback.A)) + "\n";
-  out += "ss_b = " + toml_text(rows_of(k.feedback.B)) + "\n";
-  out += "ss_c = " + toml_text(rows_of(k.feedback.C)) + "\n";
+  if (scheduled) out += "schedule_speeds_m_per_s = " + toml_text(NumberMatrix{speed_row}) + "\n";
+  out += "ss_a = " + toml_text(rows_of(stacked(designs, part_a))) + "\n";
+  out += "ss_b = " + toml_text(rows_of(stacked(designs, part_b))) + "\n";
+  out += "ss_c = " + toml_text(rows_of(stacked(designs, part_c))) + "\n";
   out += "ss_d = " + toml_text(k.feedback.D(0, 0)) + "\n";
-  out += "ss_br = " + toml_text(k.reference_input.size() ? rows_of(Matrix(k.reference_input)) : NumberMatrix{}) + "\n";
+  out += "ss_br = " + toml_text(k.reference_input.size() ? rows_of(stacked(designs, part_br)) : NumberMatrix{}) + "\n";
   out += "ss_dr = " + toml_text(k.reference_feedthrough) + "\n";
   return out;
 }
@@ -121,6 +155,10 @@ void DesignCommand::add_to(CLI::App& app) {
   cmd_->add_option("--output-weight", tuning_.output_weight, "w_y [-]: weight on the traction deviation, q_y = (w_y/G0)^2")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd_->add_option("--state-weight", tuning_.state_weight,
+                   "q_x [-]: weight on the balanced plant state (damps the lightly damped body and flap modes)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd_->add_option("--recovery", tuning_.recovery,
                    "beta [-]: input disturbance against measurement noise of the Kalman filter (large: faster "
                    "observer, the full-state loop's margins recovered)")
@@ -133,37 +171,85 @@ void DesignCommand::add_to(CLI::App& app) {
       ->capture_default_str();
   cmd_->add_flag("--one-dof{false}", tuning_.two_degrees_of_freedom,
                  "one degree of freedom: the observer sees only the error (default: it is told the demand)");
+  cmd_->add_option("--speeds", speeds_,
+                   "design speeds [m/s], e.g. 20,30,40,50,60: a controller scheduled on the measured speed "
+                   "(default: one controller at vehicle.speed_m_per_s)")
+      ->delimiter(',');
   cmd_->add_option("-o,--output", out_dir_, "output directory for controller.toml and design.json")->capture_default_str();
   cmd_->add_flag("--json", json_, "print design.json to stdout");
 }
 
+namespace {
+
+/// One design point's report: the plant, poles, and the loop analysed with the fragment read back.
+nlohmann::json point_json(const ControllerDesign& d, const LoopAnalysis& a) {
+  const LoopMargins m = worst_margins(a.margins);
+  return {{"speed_m_per_s", d.speed_m_per_s},
+          {"plant_dc_gain_N_per_N_m", d.dc_gain_N_per_N_m},
+          {"regulator_poles", complex_json(d.design.regulator.closed_loop_poles)},
+          {"observer_poles", complex_json(d.design.observer_poles)},
+          {"margins",
+           {{"gain_margin_dB", json_number(20.0 * std::log10(m.gain_margin))},
+            {"phase_margin_deg", json_number(m.phase_margin_deg)},
+            {"delay_margin_s", json_number(m.delay_margin_s)},
+            {"stable", m.stable}}},
+          {"linear_step",
+           {{"rise_time_s", json_number(a.step.RiseTime)},
+            {"settling_time_s", json_number(a.step.SettlingTime)},
+            {"overshoot_pct", json_number(a.step.Overshoot)}}}};
+}
+
+std::string point_text(const nlohmann::json& p) {
+  const auto number = [](const nlohmann::json& x) { return x.is_number() ? x.get<double>() : std::nan(""); };
+  const nlohmann::json& m = p["margins"];
+  const nlohmann::json& st = p["linear_step"];
+  return fmt::format("  v = {:>5} m/s  G0 = {:<8.4g} GM = {:5.3g} dB  PM = {:5.3g} deg  DM = {:.3g} s  {}  linear step: rise "
+                     "{:.3g} s, settling {:.3g} s, overshoot {:.3g} %\n",
+                     p["speed_m_per_s"].get<double>(), p["plant_dc_gain_N_per_N_m"].get<double>(),
+                     number(m["gain_margin_dB"]), number(m["phase_margin_deg"]), number(m["delay_margin_s"]),
+                     m["stable"].get<bool>() ? "stable" : "UNSTABLE", number(st["rise_time_s"]),
+                     number(st["settling_time_s"]), number(st["overshoot_pct"]));
+}
+
+}  // namespace
+
 int DesignCommand::run() const {
   const Config config = config_.load();
-  const ControllerDesign d = design_controller(config, tuning_);
+  std::vector<ControllerDesign> designs;
+  if (speeds_.empty()) {
+    designs.push_back(design_controller(config, tuning_));
+  } else {
+    // One set of state coordinates for every point (the balancing at the configured speed), so the
+    // schedule's matrices can be interpolated.
+    const Vector scaling = balancing_scaling(traction_plant(config));
+    for (const double v : speeds_) {
+      Config at = config;
+      at.plant.base.speed_m_per_s = v;
+      validate_config(at);
+      designs.push_back(design_controller(at, tuning_, scaling));
+    }
+  }
   std::string provenance = "activeaero design --method " + method_;
   for (const auto& f : config_.files) provenance += " -c " + f;
   for (const auto& a : config_.assignments) provenance += " --set " + a;
-  const std::string fragment = controller_toml(d, provenance);
-  const LoopAnalysis a = analyze_loop(with_controller(config, fragment));
-  const LoopMargins m = worst_margins(a.margins);
+  if (!speeds_.empty()) provenance += " --speeds " + fmt::format("{}", fmt::join(speeds_, ","));
+  const std::string fragment = controller_toml(designs, provenance);
+  const Config designed = with_controller(config, fragment);
 
   nlohmann::json j;
   j["method"] = method_;
-  j["speed_m_per_s"] = d.speed_m_per_s;
-  j["plant_dc_gain_N_per_N_m"] = d.dc_gain_N_per_N_m;
   j["tuning"] = {{"integral_bandwidth_rad_per_s", tuning_.integral_bandwidth_rad_per_s},
                  {"output_weight", tuning_.output_weight},
+                 {"state_weight", tuning_.state_weight},
                  {"recovery", tuning_.recovery},
+                 {"state_noise", tuning_.state_noise},
                  {"two_degrees_of_freedom", tuning_.two_degrees_of_freedom}};
-  j["regulator_poles"] = complex_json(d.design.regulator.closed_loop_poles);
-  j["observer_poles"] = complex_json(d.design.observer_poles);
-  j["margins"] = {{"gain_margin_dB", json_number(20.0 * std::log10(m.gain_margin))},
-                  {"phase_margin_deg", json_number(m.phase_margin_deg)},
-                  {"delay_margin_s", json_number(m.delay_margin_s)},
-                  {"stable", m.stable}};
-  j["linear_step"] = {{"rise_time_s", json_number(a.step.RiseTime)},
-                      {"settling_time_s", json_number(a.step.SettlingTime)},
-                      {"overshoot_pct", json_number(a.step.Overshoot)}};
+  j["points"] = nlohmann::json::array();
+  for (const ControllerDesign& d : designs) {
+    Config at = designed;
+    at.plant.base.speed_m_per_s = d.speed_m_per_s;  // a schedule is analysed at its own design speed
+    j["points"].push_back(point_json(d, analyze_loop(at)));
+  }
   OutputFileSet files(out_dir_);
   files.write("controller.toml", fragment);
   files.write("design.json", j.dump(2) + "\n");
@@ -172,16 +258,11 @@ int DesignCommand::run() const {
     std::cout << j.dump(2) << '\n';
     return 0;
   }
-  std::cout << fmt::format(
-      "LQI design at v = {} m/s (G0 = {:.4g} N per N*m): omega_i = {} rad/s, w_y = {}, beta = {}, {}\n"
-      "  slowest regulator pole {:.4g} 1/s, slowest observer pole {:.4g} 1/s\n"
-      "  linear loop: GM = {:.3g} dB, PM = {:.3g} deg, delay margin = {:.3g} s, {}\n"
-      "  linear step: rise {:.3g} s, settling (2 %) {:.3g} s, overshoot {:.3g} %\n"
-      "wrote {}/controller.toml, {}/design.json\n",
-      d.speed_m_per_s, d.dc_gain_N_per_N_m, tuning_.integral_bandwidth_rad_per_s, tuning_.output_weight,
-      tuning_.recovery, tuning_.two_degrees_of_freedom ? "2-DOF" : "1-DOF", slowest(d.design.regulator.closed_loop_poles),
-      slowest(d.design.observer_poles), 20.0 * std::log10(m.gain_margin), m.phase_margin_deg, m.delay_margin_s,
-      m.stable ? "stable" : "UNSTABLE", a.step.RiseTime, a.step.SettlingTime, a.step.Overshoot, out_dir_, out_dir_);
+  std::cout << fmt::format("LQI design ({}): omega_i = {} rad/s, w_y = {}, q_x = {}, beta = {}, sigma_x^2 = {}\n",
+                           tuning_.two_degrees_of_freedom ? "2-DOF" : "1-DOF", tuning_.integral_bandwidth_rad_per_s,
+                           tuning_.output_weight, tuning_.state_weight, tuning_.recovery, tuning_.state_noise);
+  for (const nlohmann::json& p : j["points"]) std::cout << point_text(p);
+  std::cout << fmt::format("wrote {0}/controller.toml, {0}/design.json\n", out_dir_);
   return 0;
 }
 

@@ -2,6 +2,8 @@
 // Outputs are in linearization_study_output.cpp, the plots in linearization_study_plots.cpp.
 #include "aero/app/linearization_study.hpp"
 
+#include "aero/app/parallel.hpp"
+
 #include "aero/app/interrupt.hpp"
 #include "aero/app/scenario.hpp"
 #include "aero/app/study.hpp"
@@ -45,41 +47,6 @@ constexpr std::pair<PointStatus, const char*> kStatusNames[] = {
 /// pole has Re λ = −1.3e-3 1/s, ρ ≈ 10³ 1/s, so the bound is 1.5e-5 1/s).
 const double kUnstablePoleRelative = std::sqrt(std::numeric_limits<double>::epsilon());
 
-/// Runs `task(k)` for k = 0 … n−1 on `jobs` threads (work stealing by an atomic counter). Stops
-/// handing out tasks once one throws or `stop()` is true, and rethrows the first exception after
-/// joining every thread.
-void parallel_for(std::size_t n, int jobs, const std::function<bool()>& stop, const std::function<void(std::size_t)>& task) {
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto worker = [&]() {
-    for (;;) {
-      if (failed.load() || (stop && stop())) return;
-      const std::size_t k = next.fetch_add(1);
-      if (k >= n) return;
-      try {
-        task(k);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed.store(true);
-        return;
-      }
-    }
-  };
-  const auto threads_wanted = static_cast<std::size_t>(std::max(1, jobs));
-  const std::size_t count = std::min(threads_wanted, std::max<std::size_t>(n, 1));
-  if (count <= 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(count);
-    for (std::size_t t = 0; t < count; ++t) pool.emplace_back(worker);
-    for (std::thread& t : pool) t.join();
-  }
-  if (error) std::rethrow_exception(error);
-}
 
 /// Set-ups shared between points that differ only in what make_setup does not read: the
 /// closed-loop demand (only r(t), rebuilt per point), the horizon, the output grid, the solver,

@@ -97,6 +97,48 @@ ControllerRealization make_realization(const ControllerConfig& c) {
   }
 }
 
+Matrix block(const Matrix& m, Eigen::Index i, Eigen::Index rows) {
+  return m.rows() == 0 ? Matrix(0, 0) : Matrix(m.middleRows(i * rows, rows));
+}
+
+/// controller.type = "scheduled": one realisation per speed of controller.schedule_speeds_m_per_s,
+/// from the stacked controller.ss_* blocks (speed is plant input kSpeed).
+ControllerSchedule make_schedule(const ControllerConfig& c) {
+  const StateSpaceControllerConfig& m = c.state_space;
+  if (m.schedule_speeds.size() != 1 || m.a.empty()) {
+    throw ConfigError("controller.type = \"scheduled\": give controller.schedule_speeds_m_per_s (one row of speeds) "
+                      "and the stacked controller.ss_a, ss_b, ss_c, e.g. from `activeaero design --speeds ... -o DIR`");
+  }
+  ControllerSchedule s;
+  s.input = models::vehicle::kSpeed;
+  s.points = m.schedule_speeds.front();
+  const auto k = static_cast<Eigen::Index>(s.points.size());
+  const Matrix a = to_matrix(m.a), b = to_matrix(m.b), cm = to_matrix(m.c), br = to_matrix(m.br);
+  const Eigen::Index n = a.cols();
+  if (a.rows() != k * n || b.rows() != k * n || cm.rows() != k || (br.size() > 0 && br.rows() != k * n)) {
+    throw ConfigError(fmt::format("controller.type = \"scheduled\": {} speeds need controller.ss_a with {}x{} (it is "
+                                  "{}x{}), ss_b with {} rows ({}), ss_c with {} rows ({}) and ss_br empty or with {} "
+                                  "rows ({})",
+                                  k, k * n, n, a.rows(), n, k * n, b.rows(), k, cm.rows(), k * n, br.rows()));
+  }
+  for (Eigen::Index i = 0; i < k; ++i) {
+    try {
+      s.controllers.push_back(
+          state_space_controller(c.gain, block(a, i, n), block(b, i, n), block(cm, i, 1), m.d, block(br, i, n), m.dr));
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(fmt::format("controller.type = \"scheduled\", speed {} m/s: {}", s.points[static_cast<std::size_t>(i)],
+                                    e.what()));
+    }
+  }
+  for (std::size_t i = 1; i < s.points.size(); ++i) {
+    if (!(s.points[i] > s.points[i - 1])) {
+      throw ConfigError(fmt::format("controller.schedule_speeds_m_per_s: the speeds must increase ({} then {})",
+                                    s.points[i - 1], s.points[i]));
+    }
+  }
+  return s;
+}
+
 TransferFunction make_controller(const ControllerConfig& c) {
   switch (c.type) {
     case ControllerType::kPid: return pid_controller(c.gain, c.pid);
@@ -104,7 +146,8 @@ TransferFunction make_controller(const ControllerConfig& c) {
     case ControllerType::kNotch: return notch_controller(c.gain, c.notch1);
     case ControllerType::kDoubleNotch: return double_notch_controller(c.gain, c.notch1, c.notch2);
     case ControllerType::kNone:
-    case ControllerType::kStateSpace: break;
+    case ControllerType::kStateSpace:
+    case ControllerType::kScheduled: break;
   }
   throw ConfigError(fmt::format("controller.type = \"{}\": no controller to build", to_string(c.type)));
 }
@@ -188,7 +231,12 @@ ScenarioSetup make_setup(const Config& config) {
     s.demand_N = [](double) { return 0.0; };
     return s;
   }
-  if (config.controller.type == ControllerType::kStateSpace) {
+  if (config.controller.type == ControllerType::kScheduled) {
+    // The linear analysis sees the schedule at the nominal speed.
+    s.schedule = make_schedule(config.controller);
+    s.realization = controller_at(*s.schedule, p.base.speed_m_per_s);
+    s.controller = s.realization->feedback.to_transfer_function();
+  } else if (config.controller.type == ControllerType::kStateSpace) {
     s.realization = make_realization(config.controller);
     s.controller = s.realization->feedback.to_transfer_function();
   } else {
@@ -252,7 +300,11 @@ ClosedLoop closed_loop_problem(const Config& config, const ScenarioSetup& setup,
   spec.control_input = models::vehicle::kTorqueCommand;
   spec.measured_output = models::vehicle::kTractionDelta;
   spec.output_trim = 0.0;  // ΔF_f is zero at trim for both plants
-  if (setup.realization) {
+  if (setup.schedule) {
+    spec.schedule = setup.schedule;
+    // The linear plant's speed input is the deviation from the trim speed.
+    spec.schedule->offset = nonlinear ? 0.0 : setup.trim.u[models::vehicle::kSpeed];
+  } else if (setup.realization) {
     spec.controller = setup.realization->feedback;
     spec.controller_reference_input = setup.realization->reference_input;
     spec.controller_reference_feedthrough = setup.realization->reference_feedthrough;

@@ -34,7 +34,64 @@ struct LoopConstants {
   double margin_high{0.0}, margin_low{0.0};  ///< Clamp release margins (2 % of the headroom).
   std::function<double(double)> reference;
   std::function<void(double, VectorRef)> exogenous;
+  std::optional<ControllerSchedule> schedule;
 };
+
+/// The controller's matrices now: the constant ones, or the schedule's at the current variable.
+struct ControllerMatrices {
+  Matrix Ac, Bc, Cc;
+  Vector Br;
+  double Dc{0.0}, Dr{0.0};
+};
+
+void check_schedule(const LoopSpec& spec) {
+  if (!spec.schedule) return;
+  const ControllerSchedule& s = *spec.schedule;
+  require(!s.points.empty() && s.points.size() == s.controllers.size(),
+          fmt::format("the schedule has {} points and {} controllers", s.points.size(), s.controllers.size()));
+  require(s.input >= 0 && s.input < spec.plant->n_inputs(), fmt::format("schedule input {} is not a plant input", s.input));
+  require(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take a scheduled controller");
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    require(std::isfinite(s.points[i]) && (i == 0 || s.points[i] > s.points[i - 1]),
+            "the schedule's points must be finite and strictly increasing");
+    const ControllerRealization& c = s.controllers[i];
+    c.feedback.check_dimensions();
+    require(c.feedback.n_states() == s.controllers.front().feedback.n_states() && c.feedback.n_inputs() == 1 &&
+                c.feedback.n_outputs() == 1,
+            "every scheduled controller must be SISO with the same number of states");
+    require(c.reference_input.size() == 0 || c.reference_input.size() == c.feedback.n_states(),
+            "a scheduled controller's B_r must be empty or have one entry per state");
+  }
+}
+
+ControllerMatrices matrices_of(const ControllerRealization& c) {
+  const Eigen::Index n = c.feedback.n_states();
+  return {c.feedback.A, c.feedback.B, c.feedback.C,
+          c.reference_input.size() ? c.reference_input : Vector(Vector::Zero(n)), c.feedback.D(0, 0),
+          c.reference_feedthrough};
+}
+
+/// The schedule at `value`: linear between the bracketing points, held beyond the ends.
+void interpolate(const ControllerSchedule& s, double value, ControllerMatrices& out) {
+  const auto& p = s.points;
+  std::size_t hi = 1;
+  while (hi < p.size() && p[hi] < value) ++hi;
+  if (p.size() == 1 || value <= p.front()) return void(out = matrices_of(s.controllers.front()));
+  if (hi == p.size()) return void(out = matrices_of(s.controllers.back()));
+  const double w = (value - p[hi - 1]) / (p[hi] - p[hi - 1]);
+  const ControllerRealization& a = s.controllers[hi - 1];
+  const ControllerRealization& b = s.controllers[hi];
+  const auto mix = [w](const auto& x, const auto& y) { return (1.0 - w) * x + w * y; };
+  out.Ac = mix(a.feedback.A, b.feedback.A);
+  out.Bc = mix(a.feedback.B, b.feedback.B);
+  out.Cc = mix(a.feedback.C, b.feedback.C);
+  out.Dc = mix(a.feedback.D(0, 0), b.feedback.D(0, 0));
+  const Eigen::Index n = a.feedback.n_states();
+  const Vector br_a = a.reference_input.size() ? a.reference_input : Vector(Vector::Zero(n));
+  const Vector br_b = b.reference_input.size() ? b.reference_input : Vector(Vector::Zero(n));
+  out.Br = mix(br_a, br_b);
+  out.Dr = mix(a.reference_feedthrough, b.reference_feedthrough);
+}
 
 void check_spec(const LoopSpec& spec) {
   require(static_cast<bool>(spec.plant), "no plant given");
@@ -96,8 +153,17 @@ void set_limits(const LoopSpec& spec, LoopConstants& k) {
   k.margin_low = 0.02 * (k.u_trim[k.ci] - k.u_min);
 }
 
-LoopConstants make_constants(const LoopSpec& spec) {
+LoopConstants make_constants(const LoopSpec& given) {
+  LoopSpec spec = given;
+  if (spec.schedule && !spec.schedule->controllers.empty()) {
+    // The first point's controller stands for the sizes and the initial matrices.
+    const ControllerRealization& first = spec.schedule->controllers.front();
+    spec.controller = first.feedback;
+    spec.controller_reference_input = first.reference_input;
+    spec.controller_reference_feedthrough = first.reference_feedthrough;
+  }
   check_spec(spec);
+  check_schedule(spec);
   check_no_feedthrough(spec);
   LoopConstants k;
   k.Ac = spec.controller.A;
@@ -119,6 +185,7 @@ LoopConstants make_constants(const LoopSpec& spec) {
   k.u_trim = spec.u_trim;
   k.reference = spec.reference;
   k.exogenous = spec.exogenous;
+  k.schedule = spec.schedule;
   set_limits(spec, k);
   k.bc_saturated = (1.0 - k.k_aw * k.Dc) * k.Bc.col(0);
   k.ac_saturated = k.Ac - k.k_aw * k.Bc.col(0) * k.Cc.row(0);
@@ -130,6 +197,7 @@ class ClosedLoopSystem final : public OdeSystem {
  public:
   ClosedLoopSystem(LoopConstants constants, std::unique_ptr<Plant> plant, bool limit_events)
       : k_(std::move(constants)), plant_(std::move(plant)), limit_events_(limit_events && k_.limited) {
+    c_ = ControllerMatrices{k_.Ac, k_.Bc, k_.Cc, k_.Br, k_.Dc, k_.Dr};
     u_ = k_.u_trim;
     y_ = Vector::Zero(k_.p);
     fx_ = Matrix::Zero(k_.n, k_.n);
@@ -160,11 +228,12 @@ class ClosedLoopSystem final : public OdeSystem {
       k_.exogenous(t, u_);
     }  // without exogenous inputs u_ keeps u_trim (set at construction) but for the controlled one
     u_[k_.ci] = k_.u_trim[k_.ci];
+    if (k_.schedule) interpolate(*k_.schedule, u_[k_.schedule->input] + k_.schedule->offset, c_);
     plant_->output(k_.mo, z.head(k_.n), u_, y_);
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
     const double e = k_.F * r - k_.H * measured;
-    const double v = controller_state_output(z) + k_.Dc * e + k_.Dr * r;
+    const double v = controller_state_output(z) + c_.Dc * e + c_.Dr * r;
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -203,7 +272,7 @@ class ClosedLoopSystem final : public OdeSystem {
  private:
   /// C_c·x_c, by a plain loop: the controller has a handful of states, too few for a matrix kernel.
   [[nodiscard]] double controller_state_output(VectorConstRef z) const {
-    const double* c = k_.Cc.data();
+    const double* c = c_.Cc.data();
     const double* xc = z.data() + k_.n;
     double sum = 0.0;
     for (int j = 0; j < k_.nc; ++j) sum += c[j] * xc[j];
@@ -212,9 +281,9 @@ class ClosedLoopSystem final : public OdeSystem {
   /// x_c' = A_c·x_c + B_c·w + B_r·r into the controller part of zdot (A_c column-major).
   void controller_rate(VectorConstRef z, double w, double r, VectorRef zdot) const {
     const int nc = k_.nc;
-    const double* a = k_.Ac.data();
-    const double* b = k_.Bc.data();
-    const double* br = k_.Br.data();
+    const double* a = c_.Ac.data();
+    const double* b = c_.Bc.data();
+    const double* br = c_.Br.data();
     const double* xc = z.data() + k_.n;
     double* out = zdot.data() + k_.n;
     for (int i = 0; i < nc; ++i) {
@@ -234,9 +303,9 @@ class ClosedLoopSystem final : public OdeSystem {
   /// the demand if it kept integrating. The clamp mode switches on its sign.
   double controller_push(double t, VectorConstRef z) {
     const LoopSignals s = loop_signals(t, z);
-    controller_rate_.noalias() = k_.Ac * z.tail(k_.nc);
-    controller_rate_ += k_.Bc.col(0) * s.error + k_.Br * s.reference;
-    controller_out_.noalias() = k_.Cc * controller_rate_;
+    controller_rate_.noalias() = c_.Ac * z.tail(k_.nc);
+    controller_rate_ += c_.Bc.col(0) * s.error + c_.Br * s.reference;
+    controller_out_.noalias() = c_.Cc * controller_rate_;
     return controller_out_[0];
   }
   double demanded(double t, VectorConstRef z) { return k_.u_trim[k_.ci] + loop_signals(t, z).controller_output; }
@@ -260,6 +329,7 @@ class ClosedLoopSystem final : public OdeSystem {
   bool clamped_high_{false};
   bool clamped_low_{false};
   // Work buffers, sized once.
+  ControllerMatrices c_;  ///< The controller now (scheduled: at the last evaluation's variable).
   Vector u_, y_;
   Matrix fx_, fu_, gx_, gu_;
   Vector fu_c_, fu_scaled_;
@@ -280,19 +350,19 @@ void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
   } else {
     fu_c_ = fu_.col(k_.ci);
   }
-  fu_scaled_ = k_.Dc * fu_c_;
+  fu_scaled_ = c_.Dc * fu_c_;
   J.topLeftCorner(n, n) = fx_;
   J.topLeftCorner(n, n).noalias() += fu_scaled_ * de_dx_;
   if (nc == 0) return;
-  J.topRightCorner(n, nc).noalias() = fu_c_ * k_.Cc.row(0);
+  J.topRightCorner(n, nc).noalias() = fu_c_ * c_.Cc.row(0);
   if (clamped()) {
     J.bottomRows(nc).setZero();
   } else if (k_.anti_windup == AntiWindup::kBackCalculation && s.saturated) {
     J.bottomLeftCorner(nc, n).noalias() = k_.bc_saturated * de_dx_;
     J.bottomRightCorner(nc, nc) = k_.ac_saturated;
   } else {
-    J.bottomLeftCorner(nc, n).noalias() = k_.Bc.col(0) * de_dx_;
-    J.bottomRightCorner(nc, nc) = k_.Ac;
+    J.bottomLeftCorner(nc, n).noalias() = c_.Bc.col(0) * de_dx_;
+    J.bottomRightCorner(nc, nc) = c_.Ac;
   }
 }
 
@@ -365,7 +435,7 @@ void ClosedLoopSystem::initialize(double t0, VectorConstRef z0) {
 
 std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() const {
   // An LTI loop in r alone: a linear plant, no exogenous inputs, no limits.
-  if (!plant_->is_linear() || k_.exogenous || k_.limited) return nullptr;
+  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule) return nullptr;
   ClosedLoopSystem probe(*this);
   const int n = k_.n;
   const int nc = k_.nc;
@@ -422,6 +492,21 @@ ClosedLoop make_closed_loop(const LoopSpec& spec) {
   loop.problem = make_problem(std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(),
                                                                  spec.limit_events));
   return loop;
+}
+
+ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {
+  require(!schedule.controllers.empty() && schedule.points.size() == schedule.controllers.size(),
+          "the schedule needs one controller per point");
+  ControllerMatrices m;
+  interpolate(schedule, value, m);
+  ControllerRealization out;
+  out.feedback.A = m.Ac;
+  out.feedback.B = m.Bc;
+  out.feedback.C = m.Cc;
+  out.feedback.D = Matrix::Constant(1, 1, m.Dc);
+  if (schedule.controllers.front().reference_input.size() > 0) out.reference_input = m.Br;
+  out.reference_feedthrough = m.Dr;
+  return out;
 }
 
 TransferFunction closed_loop_transfer_function(const TransferFunction& controller, const TransferFunction& plant,

@@ -16,17 +16,12 @@ extern "C" void tb01id_(const char* job, const int* n, const int* m, const int* 
 namespace aero {
 namespace {
 
-/// The plant in balanced coordinates (SLICOT TB01ID): the Riccati equations of a plant whose states
-/// span ten orders of magnitude (amperes against metres of tyre deflection) are solved far better
-/// there, and the controller's input–output behaviour does not depend on its state coordinates.
-StateSpace balanced(const StateSpace& g) {
+/// The plant in the coordinates x = D·x_b: A_b = D⁻¹AD, B_b = D⁻¹B, C_b = CD.
+StateSpace scaled(const StateSpace& g, const Vector& d) {
   StateSpace out = g;
-  const int n = g.n_states(), m = g.n_inputs(), p = g.n_outputs();
-  double maxred = 0.0;  // SLICOT's default, 10
-  std::vector<double> scale(static_cast<std::size_t>(n));
-  int info = 0;
-  tb01id_("A", &n, &m, &p, &maxred, out.A.data(), &n, out.B.data(), &n, out.C.data(), &p, scale.data(), &info, 1);
-  if (info != 0) throw std::logic_error(fmt::format("design_lqi: TB01ID rejected argument {}", -info));
+  out.A = d.cwiseInverse().asDiagonal() * g.A * d.asDiagonal();
+  out.B = d.cwiseInverse().asDiagonal() * g.B;
+  out.C = g.C * d.asDiagonal();
   return out;
 }
 
@@ -40,6 +35,7 @@ void check_weights(const LqiWeights& w) {
     }
   };
   non_negative(w.output_weight, "output weight");
+  non_negative(w.state_weight, "state weight");
   positive(w.integral_weight, "integral weight");
   positive(w.input_weight, "input weight");
   non_negative(w.input_noise, "input noise");
@@ -66,7 +62,7 @@ RiccatiSolution augmented_regulator(const StateSpace& g, const LqiWeights& w) {
   Matrix b = Matrix::Zero(n + 1, 1);
   b.topRows(n) = g.B;
   Matrix q = Matrix::Zero(n + 1, n + 1);
-  q.topLeftCorner(n, n) = w.output_weight * g.C.transpose() * g.C;
+  q.topLeftCorner(n, n) = w.output_weight * g.C.transpose() * g.C + w.state_weight * Matrix::Identity(n, n);
   q(n, n) = w.integral_weight;
   return lqr(a, b, q, Matrix::Constant(1, 1, w.input_weight));
 }
@@ -81,10 +77,26 @@ Matrix observer_gain(const StateSpace& g, const LqiWeights& w) {
 
 }  // namespace
 
-LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& w) {
+Vector balancing_scaling(const StateSpace& plant) {
+  plant.check_dimensions();
+  StateSpace g = plant;
+  const int n = g.n_states(), m = g.n_inputs(), p = g.n_outputs();
+  double maxred = 0.0;  // SLICOT's default, 10
+  Vector scale(n);
+  int info = 0;
+  tb01id_("A", &n, &m, &p, &maxred, g.A.data(), &n, g.B.data(), &n, g.C.data(), &p, scale.data(), &info, 1);
+  if (info != 0) throw std::logic_error(fmt::format("balancing_scaling: TB01ID rejected argument {}", -info));
+  return scale;
+}
+
+LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& w, const Vector& scaling) {
   check_plant(plant);
   check_weights(w);
-  const StateSpace g = balanced(plant);
+  if (scaling.size() != 0 && (scaling.size() != plant.n_states() || !(scaling.array() > 0.0).all())) {
+    throw std::invalid_argument(fmt::format("design_lqi: the state scaling has {} entries for {} states, or one <= 0",
+                                            scaling.size(), plant.n_states()));
+  }
+  const StateSpace g = scaled(plant, scaling.size() ? scaling : balancing_scaling(plant));
   const Eigen::Index n = g.n_states();
   LqiDesign d;
   d.regulator = augmented_regulator(g, w);

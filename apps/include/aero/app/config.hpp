@@ -33,6 +33,10 @@ struct StateSpaceControllerConfig {
   double d{0.0};    ///< D [N·m/N].
   NumberMatrix br;  ///< B_r, n×1 or empty (input r [N]): the reference path of a 2-DOF design.
   double dr{0.0};   ///< D_r [N·m/N].
+  /// controller.type = "scheduled": the design speeds v_1 < … < v_k [m/s] (one row); a, b, br then
+  /// hold the k points' matrices stacked (point i's A is rows (i−1)·n+1 … i·n) and c one row per
+  /// point; d and dr are shared.
+  NumberMatrix schedule_speeds;
 };
 
 struct ControllerConfig {

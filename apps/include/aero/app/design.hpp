@@ -26,6 +26,7 @@ namespace aero::app {
 struct DesignTuning {
   double integral_bandwidth_rad_per_s{8.0};  ///< ω_i [rad/s].
   double output_weight{0.0};                 ///< w_y [-].
+  double state_weight{0.0};                  ///< q_x on the balanced plant state, relative to ρ [-].
   double recovery{100.0};                    ///< β [-].
   double state_noise{1e-9};                  ///< σ_x² relative (LqiWeights::state_noise) [-].
   bool two_degrees_of_freedom{true};
@@ -41,12 +42,19 @@ struct ControllerDesign {
   LqiDesign design;
 };
 
+/// The plant τ̃ → ΔF_f linearised at the configured trim point and speed.
+[[nodiscard]] StateSpace traction_plant(const Config& config);
+
+/// `scaling`: the observer's state coordinates (design_lqi); empty = the plant's balancing.
 /// Throws ConfigError when the plant has no authority at the trim point (G0 ≈ 0) and
 /// std::runtime_error (care's) when the Riccati equations have no stabilising solution.
-[[nodiscard]] ControllerDesign design_controller(const Config& config, const DesignTuning& tuning);
+[[nodiscard]] ControllerDesign design_controller(const Config& config, const DesignTuning& tuning,
+                                                 const Vector& scaling = Vector());
 
-/// The [controller] fragment for `design`, with a header naming how it was made.
-[[nodiscard]] std::string controller_toml(const ControllerDesign& d, const std::string& provenance);
+/// The [controller] fragment for `design`, with a header naming how it was made: type
+/// "state-space" for one design, "scheduled" on the designs' speeds for several (which must share
+/// their state coordinates).
+[[nodiscard]] std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance);
 
 /// The `design` subcommand.
 class DesignCommand {
@@ -59,6 +67,7 @@ class DesignCommand {
   ConfigOptions config_;
   DesignTuning tuning_;
   std::string method_{"lqi"};
+  std::vector<double> speeds_;  ///< Empty: one design at the configured speed; else a schedule.
   std::string out_dir_{"out/design"};
   bool json_{false};
   CLI::App* cmd_{nullptr};

@@ -59,6 +59,9 @@ struct ScenarioSetup {
   /// controller.type = "state-space": the configured matrices (K applied), which the loop runs
   /// instead of a canonical realisation of C(s), with the 2-DOF reference path if given.
   std::optional<ControllerRealization> realization;
+  /// controller.type = "scheduled": the schedule the loop interpolates on the measured speed
+  /// (`realization` and `controller` are then the schedule at the nominal speed).
+  std::optional<ControllerSchedule> schedule;
   double prefilter{1.0};                       ///< F, after resolving "auto".
   double feedback_gain{1.0};                   ///< H.
   std::function<double(double t)> demand_N;    ///< r(t) (closed loop) — zero in open loop.

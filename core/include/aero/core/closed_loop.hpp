@@ -20,6 +20,7 @@
 // problem are independent and can run on several threads.
 #pragma once
 
+#include "aero/core/controllers.hpp"
 #include "aero/core/enum_names.hpp"
 #include "aero/core/linearize.hpp"
 #include "aero/core/lti.hpp"
@@ -29,6 +30,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <vector>
 #include <string>
 #include <utility>
 
@@ -47,6 +49,21 @@ inline constexpr EnumTable<AntiWindup, 3> kAntiWindupNames{{{"none", AntiWindup:
                                                             {"back-calculation", AntiWindup::kBackCalculation}}};
 [[nodiscard]] inline std::string to_string(AntiWindup mode) { return std::string(name_of(kAntiWindupNames, mode)); }
 
+/// Gain scheduling: the controller's matrices (A_c, B_c, C_c, D_c, B_r, D_r) interpolated
+/// linearly in one plant input — the measured speed, say — between design points, and held
+/// beyond the first and the last. Interpolating matrices is meaningful only when every point's
+/// controller is written in the same state coordinates (`activeaero design --speeds` designs them
+/// so). The loop's matrices then change with the scheduling variable at every evaluation.
+struct ControllerSchedule {
+  int input{0};                                  ///< The plant input that schedules.
+  double offset{0.0};                            ///< Its value is u[input] + offset (a linear plant's inputs are deviations).
+  std::vector<double> points;                    ///< Strictly increasing values of the variable.
+  std::vector<ControllerRealization> controllers;  ///< One per point, all of one size.
+};
+
+/// The scheduled controller at one value of its variable (as the loop interpolates it).
+[[nodiscard]] ControllerRealization controller_at(const ControllerSchedule& schedule, double value);
+
 struct LoopSpec {
   /// The plant (cloned into the loop, so one prototype can serve many loops); exact Jacobians
   /// used when it has them, its events (hard stops) and signals passed through.
@@ -63,6 +80,9 @@ struct LoopSpec {
   /// The loop gain H·C·G, and so every margin, is the same either way.
   Vector controller_reference_input;
   double controller_reference_feedthrough{0.0};
+  /// Optional: a scheduled controller instead of `controller` (and its 2-DOF terms), which are
+  /// then ignored. Not with back-calculation anti-windup (k_aw = 1/D_c would vary).
+  std::optional<ControllerSchedule> schedule;
   double prefilter{1.0};           ///< F.
   double feedback_gain{1.0};       ///< H.
   std::function<double(double t)> reference;  ///< r(t).

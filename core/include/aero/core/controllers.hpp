@@ -9,6 +9,7 @@
 //   double-notch  C = K·(s² + 2ζ₁ω₁s + ω₁²)(s² + 2ζ₂ω₂s + ω₂²) / ((s + p₁)²(s + p₂)²)
 //   state-space   x_c' = A x_c + B e + B_r r,  v = K·(C x_c + D e + D_r r)  (e.g. from `activeaero design`;
 //                 C(s) = K·(C(sI − A)⁻¹B + D) on the error, B_r/D_r the optional reference path)
+//   scheduled     state-space controllers at several speeds, interpolated on the measured speed
 // K carries the units of the loop (N·m of torque per N of traction error); the other parameters
 // are dimensionless, or in s, 1/s or rad/s as their names say.
 #pragma once
@@ -19,14 +20,16 @@
 namespace aero {
 
 /// controller.type: which C(s) closes the loop (kNone: open loop).
-enum class ControllerType { kNone, kPid, kPidPd, kNotch, kDoubleNotch, kStateSpace };
-/// The names of controller.type ("none", "pid", "pid-pd", "notch", "double-notch", "state-space").
-inline constexpr EnumTable<ControllerType, 6> kControllerTypeNames{{{"none", ControllerType::kNone},
+enum class ControllerType { kNone, kPid, kPidPd, kNotch, kDoubleNotch, kStateSpace, kScheduled };
+/// The names of controller.type ("none", "pid", "pid-pd", "notch", "double-notch", "state-space",
+/// "scheduled").
+inline constexpr EnumTable<ControllerType, 7> kControllerTypeNames{{{"none", ControllerType::kNone},
                                                                     {"pid", ControllerType::kPid},
                                                                     {"pid-pd", ControllerType::kPidPd},
                                                                     {"notch", ControllerType::kNotch},
                                                                     {"double-notch", ControllerType::kDoubleNotch},
-                                                                    {"state-space", ControllerType::kStateSpace}}};
+                                                                    {"state-space", ControllerType::kStateSpace},
+                                                                    {"scheduled", ControllerType::kScheduled}}};
 [[nodiscard]] inline std::string to_string(ControllerType type) {
   return std::string(name_of(kControllerTypeNames, type));
 }

@@ -2,7 +2,7 @@
 // observer, for a SISO plant x' = Ax + Bu, y = Cx (no feedthrough).
 //
 // Regulator on the augmented state z = [x; x_i], x_i' = r − y:
-//   minimise ∫ q_y·y² + q_i·x_i² + ρ·u² dt  ⇒  u = −K_x x − k_i x_i  (lqr on [[A, 0], [−C, 0]], [B; 0])
+//   minimise ∫ q_y·y² + q_x·|x_b|² + q_i·x_i² + ρ·u² dt  (x_b: the balanced state, below)  ⇒  u = −K_x x − k_i x_i  (lqr on [[A, 0], [−C, 0]], [B; 0])
 // Observer (steady-state Kalman gain L, lqe): process noise W = σ_u²·BBᵀ + σ_x²·I (a disturbance
 // entering with the input, plus a small white noise on every state so that W > 0), measurement
 // noise V = σ_y². Large σ_u²/σ_y² moves the observer's poles out and recovers the full-state loop's
@@ -25,6 +25,7 @@ namespace aero {
 
 struct LqiWeights {
   double output_weight{0.0};       ///< q_y on y² [1/unit(y)²].
+  double state_weight{0.0};        ///< q_x on |x|² of the balanced state (damps every mode) [-].
   double integral_weight{1.0};     ///< q_i on x_i² = (∫(r − y)dt)² [1/(unit(y)²·s²)].
   double input_weight{1.0};        ///< ρ on u² [1/unit(u)²].
   double input_noise{1.0};         ///< σ_u², input-disturbance intensity [unit(u)²·s].
@@ -40,9 +41,15 @@ struct LqiDesign {
   ComplexVector observer_poles;       ///< eig(A − LC).
 };
 
+/// TB01ID's diagonal scaling D of [A B; C 0] (x = D·x_b balances the plant: A_b = D⁻¹AD).
+[[nodiscard]] Vector balancing_scaling(const StateSpace& plant);
+
+/// `scaling`: the state coordinates x = D·x_b the design (and so the controller's observer) works
+/// in; empty = the plant's own balancing_scaling. A schedule passes one D to every point so that
+/// their controllers share coordinates and can be interpolated.
 /// Throws std::invalid_argument for a plant that is not SISO, has feedthrough, or bad weights
 /// (q_i, ρ, σ_y² must be > 0; q_y, σ_u² ≥ 0), and std::runtime_error (care's) when a Riccati
 /// equation has no stabilising solution (e.g. a plant zero at s = 0: integral action cannot work).
-[[nodiscard]] LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& weights);
+[[nodiscard]] LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& weights, const Vector& scaling = Vector());
 
 }  // namespace aero
