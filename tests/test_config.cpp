@@ -268,7 +268,7 @@ TEST_CASE("per-state tolerances by name reach the integrator of every plant", "[
   }
 }
 
-TEST_CASE("-c files layer in order: a later file overrides an earlier one key by key", "[config]") {
+TEST_CASE("config files (-c) layer in order: a later file overrides an earlier one key by key", "[config]") {
   const TempToml plant("[vehicle]\nspeed_m_per_s = 30.0\ncorner_mass_kg = 400\n", "aero_test_plant.toml");
   const TempToml controller("[vehicle]\nspeed_m_per_s = 50.0\n[controller]\ngain = 0.5\n", "aero_test_ctrl.toml");
   const Config c = load_config(std::vector<std::string>{plant.path.string(), controller.path.string()},
@@ -294,7 +294,9 @@ TEST_CASE("matrix keys read arrays of rows and refuse anything else, naming key 
   CHECK(c.controller.state_space.a == aero::NumberMatrix{{-1.0, 0.5}, {0.0, -2.0}});
   CHECK(c.controller.state_space.c == aero::NumberMatrix{{3.0, 4.0}});
   CHECK(c.controller.state_space.br.empty());
-  CHECK_THAT(error_of(std::nullopt, {"controller.ss_b=[1.0, 2.0]"}),
+  // A flat array is one row (a row vector, or the schedule's speeds).
+  CHECK(load_config(std::nullopt, {"controller.ss_c=[1.0, 2.0]"}).controller.state_space.c == aero::NumberMatrix{{1.0, 2.0}});
+  CHECK_THAT(error_of(std::nullopt, {"controller.ss_b=[[1.0], [\"x\"]]"}),
              Contains("controller.ss_b = an array: expected an array of rows of numbers"));
   CHECK_THAT(error_of(std::nullopt, {"controller.ss_b=[[1.0], [nan]]"}), Contains("entry (2, 1) = nan"));
   // The matrices must fit together when the loop is built.

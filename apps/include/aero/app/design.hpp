@@ -23,11 +23,14 @@
 
 namespace aero::app {
 
+/// Defaults: tuned on configs/high-fidelity.toml at 40 m/s (issue 15's session of 2026-12-22):
+/// the linear loop's 0.25 s rise, 0.75 s settling, 8.2 dB / 66° margins, and the nonlinear 25 %-of-
+/// capacity step meeting the specification there (README, "Designing a controller").
 struct DesignTuning {
-  double integral_bandwidth_rad_per_s{8.0};  ///< ω_i [rad/s].
-  double output_weight{0.0};                 ///< w_y [-].
+  double integral_bandwidth_rad_per_s{16.0};  ///< ω_i [rad/s].
+  double output_weight{2.0};                 ///< w_y [-].
   double state_weight{0.0};                  ///< q_x on the balanced plant state, relative to ρ [-].
-  double recovery{100.0};                    ///< β [-].
+  double recovery{0.3};                      ///< β [-].
   double state_noise{1e-9};                  ///< σ_x² relative (LqiWeights::state_noise) [-].
   bool two_degrees_of_freedom{true};
 };

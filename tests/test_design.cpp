@@ -1,0 +1,95 @@
+// Issue 15: the designed controller, scheduling and the specification study, on the high-fidelity
+// car (configs/high-fidelity.toml).
+#include "aero/app/config.hpp"
+#include "aero/app/design.hpp"
+#include "aero/app/scenario.hpp"
+#include "aero/app/spec_study.hpp"
+#include "aero/core/closed_loop.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+using namespace aero::app;
+
+namespace {
+
+const std::string kHighFidelity = std::string(AERO_SOURCE_DIR) + "/configs/high-fidelity.toml";
+
+Config with_fragment(Config c, const std::string& fragment) {
+  apply_toml(c, fragment, "controller.toml");
+  validate_config(c);
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("controller_at interpolates the schedule linearly and holds it beyond the end points", "[design]") {
+  aero::ControllerSchedule s;
+  s.points = {10.0, 20.0};
+  for (const double a : {-1.0, -3.0}) {
+    aero::ControllerRealization c;
+    c.feedback.A = aero::Matrix::Constant(1, 1, a);
+    c.feedback.B = aero::Matrix::Constant(1, 1, 2.0 * a);
+    c.feedback.C = aero::Matrix::Constant(1, 1, 1.0);
+    c.feedback.D = aero::Matrix::Constant(1, 1, 0.5 * a);
+    s.controllers.push_back(c);
+  }
+  CHECK(aero::controller_at(s, 15.0).feedback.A(0, 0) == Approx(-2.0));
+  CHECK(aero::controller_at(s, 12.5).feedback.B(0, 0) == Approx(-3.0));  // 0.75·(−2) + 0.25·(−6)
+  CHECK(aero::controller_at(s, 17.5).feedback.D(0, 0) == Approx(-1.25));
+  CHECK(aero::controller_at(s, 5.0).feedback.A(0, 0) == -1.0);
+  CHECK(aero::controller_at(s, 25.0).feedback.A(0, 0) == -3.0);
+}
+
+TEST_CASE("a schedule of one design at every speed runs the loop as that design alone does", "[design]") {
+  Config base = load_config(kHighFidelity, {"road.profile=flat", "vehicle.speed_profile=constant",
+                                            "scenario.demand_step_N=5", "scenario.t_end_s=1.5"});
+  const ControllerDesign d = design_controller(base, DesignTuning{});
+  ControllerDesign low = d, high = d;
+  low.speed_m_per_s = 30.0;
+  high.speed_m_per_s = 50.0;
+  const ScenarioResult one = run_scenario(with_fragment(base, controller_toml({d}, "test")), PlantSelection::kNonlinear);
+  const ScenarioResult scheduled =
+      run_scenario(with_fragment(base, controller_toml({low, high}, "test")), PlantSelection::kNonlinear);
+  const auto& y1 = one.runs.front().signal("traction");
+  const auto& y2 = scheduled.runs.front().signal("traction");
+  REQUIRE(y1.size() == y2.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < y1.size(); ++i) worst = std::max(worst, std::abs(y1[i] - y2[i]));
+  CHECK(worst < 1e-6 * 5.0);  // (1 − w)·M + w·M = M to rounding; the integrator's tolerance is 1e-8
+}
+
+TEST_CASE("the designed scheduled LQI meets the specification where the seed double notch does not", "[design]") {
+  // The issue's representative point: 40 m/s, a quarter of the capacity (8.06 N), flat road.
+  const Config base = load_config(kHighFidelity, {});
+  Config at = base;
+  std::vector<ControllerDesign> designs;
+  const aero::Vector scaling = aero::balancing_scaling(traction_plant(base));
+  for (const double v : {30.0, 40.0, 50.0}) {
+    at.plant.base.speed_m_per_s = v;
+    designs.push_back(design_controller(at, DesignTuning{}, scaling));
+  }
+  const Config designed = with_fragment(base, controller_toml(designs, "test"));
+  SpecStudyOptions options;
+  options.speeds_m_per_s = {40.0};
+  options.fractions = {0.25};
+  options.braking_demands_N = {};
+  const std::vector<SpecPoint> points = spec_points(designed, options);
+  REQUIRE(points.size() == 2);  // 1 N and 25 %
+  const SpecPoint& quarter = points[1];
+  CHECK(quarter.capacity_N == Approx(32.23).epsilon(1e-3));  // the README's capacity table
+  const Specification spec;
+  const SpecOutcome ok = run_spec_point(designed, quarter, spec);
+  INFO(ok.error);
+  CHECK(ok.pass());
+  CHECK(ok.rise_time_s <= spec.rise_time_max_s);
+  CHECK(ok.settling_time_s <= spec.settling_time_max_s);
+  CHECK(ok.gain_margin_dB >= spec.gain_margin_min_dB);
+  CHECK(ok.phase_margin_deg >= spec.phase_margin_min_deg);
+  // The seed's double notch on the same car: no integral action, it settles short of the demand.
+  const SpecOutcome seed = run_spec_point(base, quarter, spec);
+  CHECK_FALSE(seed.pass());
+  CHECK(seed.steady_error_pct < spec.steady_error_min_pct);
+}
