@@ -20,6 +20,7 @@ add_library(aero_core
   src/parameter.cpp
   src/lqr.cpp
   src/lq_design.cpp
+  src/discretize.cpp
 )
 add_library(aero::core ALIAS aero_core)
 target_include_directories(aero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -20,7 +20,8 @@ aero_add_test_exe(test_core test_range_monitor.cpp test_lti.cpp test_linearize_t
   test_parameter.cpp
   test_controllers.cpp
   test_frequency_response.cpp
-  test_lqr.cpp)
+  test_lqr.cpp
+  test_discretize.cpp)
 target_link_libraries(test_core PRIVATE aero::core)
 
 aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp)

@@ -130,6 +130,17 @@ std::vector<Descriptor> controller_keys() {
                                "scheduled: the design speeds, increasing (ss_a, ss_b, ss_br stack one block per speed, "
                                "ss_c one row per speed)",
                                ss_source, AERO_FIELD(controller.state_space.schedule_speeds)),
+      number_parameter<Config>("controller.sample_time_s", "s", non_negative(),
+                               "sample time T of the controller as discrete-time code (ZOH on its output); 0 = "
+                               "continuous",
+                               "the report's analogue design: continuous", AERO_FIELD(controller.sample_time_s)),
+      choice_parameter<Config>("controller.discretization", kDiscretizationNames,
+                               "c2d of a sampled controller: zoh (matrix exponential) or tustin (bilinear)",
+                               "MATLAB's c2d default: zoh", AERO_FIELD(controller.discretization)),
+      number_parameter<Config>("controller.prewarp_rad_per_s", "rad/s", non_negative(),
+                               "tustin prewarp frequency (the discrete response equals the continuous one there); "
+                               "0 = none",
+                               "MATLAB's c2d default: no prewarp", AERO_FIELD(controller.prewarp_rad_per_s)),
   };
 }
 
@@ -482,6 +493,33 @@ void apply_assignment(Config& config, const std::string& assignment) {
   throw ConfigError(fmt::format("--set: unknown key '{}' (known keys in [{}]: {})", key, section, keys));
 }
 
+/// A sampled controller: a prewarp only with tustin, below the Nyquist frequency, and no
+/// anti-windup mode (they switch continuous controller dynamics a sampled controller lacks).
+void validate_sampling(const ControllerConfig& c) {
+  const double t = c.sample_time_s;
+  if (c.prewarp_rad_per_s > 0.0 && c.discretization != Discretization::kTustin) {
+    throw ConfigError(fmt::format("controller.prewarp_rad_per_s = {}: prewarping applies to controller.discretization "
+                                  "= \"tustin\" only, not \"{}\"",
+                                  c.prewarp_rad_per_s, to_string(c.discretization)));
+  }
+  if (t == 0.0) return;
+  if (c.prewarp_rad_per_s * t >= std::numbers::pi) {
+    throw ConfigError(fmt::format("controller.prewarp_rad_per_s = {} rad/s must lie below the Nyquist frequency "
+                                  "pi/controller.sample_time_s = {:.6g} rad/s",
+                                  c.prewarp_rad_per_s, std::numbers::pi / t));
+  }
+  if (c.anti_windup != AntiWindup::kNone) {
+    throw ConfigError(fmt::format("controller.anti_windup = \"{}\" is not supported with a sampled controller "
+                                  "(controller.sample_time_s = {} s): use \"none\" or sample_time_s = 0",
+                                  to_string(c.anti_windup), t));
+  }
+  if (c.type == ControllerType::kNone) {
+    throw ConfigError(fmt::format("controller.sample_time_s = {} s needs a controller: controller.type = \"none\" "
+                                  "is the open loop",
+                                  t));
+  }
+}
+
 void validate_consistency(const Config& c) {
   if (c.actuator.angle_min_rad >= c.actuator.angle_max_rad) {
     throw ConfigError(fmt::format("actuator.angle_min_rad = {} must be below actuator.angle_max_rad = {}",
@@ -501,6 +539,7 @@ void validate_consistency(const Config& c) {
     throw ConfigError(fmt::format("controller.anti_windup = \"{}\" needs a torque limit: set actuator.torque_limit_N_m > 0",
                                   to_string(c.controller.anti_windup)));
   }
+  validate_sampling(c.controller);
   if (c.scenario.output_step_s > c.scenario.t_end_s) {
     throw ConfigError(fmt::format("scenario.output_step_s = {} s is longer than scenario.t_end_s = {} s",
                                   c.scenario.output_step_s, c.scenario.t_end_s));

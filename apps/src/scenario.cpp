@@ -55,9 +55,12 @@ IntegratorOptions integrator_options(const SolverConfig& solver, std::vector<dou
 /// runs with a coarse output grid are never starved, and no run is bounded by more than that.
 constexpr double kMinStepBudget = 1e5;
 
-long derived_step_budget(const IntegratorOptions& options, double t0, double spectral_radius_per_s) {
+long derived_step_budget(const IntegratorOptions& options, double t0, double spectral_radius_per_s,
+                         double sample_period_s) {
   const double span = options.output_times.back() - t0;
-  const auto intervals = static_cast<double>(options.output_times.size());
+  // Each sample interval of a sampled loop is a restart, like an output interval.
+  const double samples = sample_period_s > 0.0 ? std::ceil(span / sample_period_s) : 0.0;
+  const auto intervals = static_cast<double>(options.output_times.size()) + samples;
   double budget = std::max(kMinStepBudget, 20.0 * (intervals + std::ceil(span * spectral_radius_per_s)));
   if (options.fixed_step > 0.0) budget += std::ceil(span / options.fixed_step) + intervals;
   // Far beyond any run that finishes in seconds; the cap only keeps the conversion defined.
@@ -67,7 +70,8 @@ long derived_step_budget(const IntegratorOptions& options, double t0, double spe
 void bound_run(IntegratorOptions& options, const SolverConfig& solver, const OdeProblem& problem, double t0,
                VectorConstRef x0) {
   options.max_total_steps =
-      solver.max_total_steps > 0 ? solver.max_total_steps : derived_step_budget(options, t0, spectral_radius(problem, t0, x0));
+      solver.max_total_steps > 0 ? solver.max_total_steps : derived_step_budget(options, t0, spectral_radius(problem, t0, x0),
+                                                                      problem.sampled.period_s);
   options.min_step = solver.min_step_relative * (options.output_times.back() - t0);
 }
 
@@ -314,6 +318,9 @@ ClosedLoop closed_loop_problem(const Config& config, const ScenarioSetup& setup,
   spec.prefilter = setup.prefilter;
   spec.feedback_gain = setup.feedback_gain;
   spec.reference = setup.demand_N;
+  spec.sample_time_s = config.controller.sample_time_s;
+  spec.discretization = config.controller.discretization;
+  spec.prewarp_rad_per_s = config.controller.prewarp_rad_per_s;
   if (models::has_time_varying_inputs(config.plant)) spec.exogenous = scenario_exogenous(config, setup, nonlinear);
   if (config.actuator.torque_limit_N_m > 0.0) {
     // The limit is on the absolute motor torque; the linear plant works in deviations from τ₀.

@@ -35,6 +35,12 @@ struct LoopConstants {
   std::function<double(double)> reference;
   std::function<void(double, VectorRef)> exogenous;
   std::optional<ControllerSchedule> schedule;
+  // Sampled data: T > 0, the method, and the discrete controller of the constant matrices.
+  double sample_time_s{0.0};
+  Discretization discretization{Discretization::kZoh};
+  double prewarp_rad_per_s{0.0};
+  DiscreteStateSpace discrete;
+  [[nodiscard]] bool sampled() const { return sample_time_s > 0.0; }
 };
 
 /// The controller's matrices now: the constant ones, or the schedule's at the current variable.
@@ -62,6 +68,18 @@ void check_schedule(const LoopSpec& spec) {
     require(c.reference_input.size() == 0 || c.reference_input.size() == c.feedback.n_states(),
             "a scheduled controller's B_r must be empty or have one entry per state");
   }
+}
+
+/// (A_c, [B_c, B_r], C_c, [D_c, D_r]): the controller with inputs e and r, for c2d.
+StateSpace two_input(const ControllerMatrices& c) {
+  StateSpace sys;
+  sys.A = c.Ac;
+  sys.B.resize(c.Ac.rows(), 2);
+  sys.B << c.Bc.col(0), c.Br;
+  sys.C = c.Cc;
+  sys.D.resize(1, 2);
+  sys.D << c.Dc, c.Dr;
+  return sys;
 }
 
 ControllerMatrices matrices_of(const ControllerRealization& c) {
@@ -153,6 +171,26 @@ void set_limits(const LoopSpec& spec, LoopConstants& k) {
   k.margin_low = 0.02 * (k.u_trim[k.ci] - k.u_min);
 }
 
+/// The sampled-data settings, checked: T ≥ 0 and, sampled, no anti-windup mode (they switch the
+/// controller's continuous dynamics, which a sampled controller does not have).
+void set_sampling(const LoopSpec& spec, LoopConstants& k) {
+  require(std::isfinite(spec.sample_time_s) && spec.sample_time_s >= 0.0,
+          fmt::format("sample time {} s must be finite and >= 0 (0 = continuous)", spec.sample_time_s));
+  k.sample_time_s = spec.sample_time_s;
+  k.discretization = spec.discretization;
+  k.prewarp_rad_per_s = spec.prewarp_rad_per_s;
+  if (!k.sampled()) return;
+  require(k.anti_windup == AntiWindup::kNone,
+          fmt::format("anti-windup \"{}\" is not supported with a sampled controller (sample time {} s); use \"none\"",
+                      to_string(k.anti_windup), k.sample_time_s));
+  try {
+    k.discrete = c2d(two_input(ControllerMatrices{k.Ac, k.Bc, k.Cc, k.Br, k.Dc, k.Dr}), k.sample_time_s,
+                     k.discretization, k.prewarp_rad_per_s);
+  } catch (const std::invalid_argument& e) {
+    require(false, fmt::format("the sampled controller: {}", e.what()));
+  }
+}
+
 LoopConstants make_constants(const LoopSpec& given) {
   LoopSpec spec = given;
   if (spec.schedule && !spec.schedule->controllers.empty()) {
@@ -187,6 +225,7 @@ LoopConstants make_constants(const LoopSpec& given) {
   k.exogenous = spec.exogenous;
   k.schedule = spec.schedule;
   set_limits(spec, k);
+  set_sampling(spec, k);
   k.bc_saturated = (1.0 - k.k_aw * k.Dc) * k.Bc.col(0);
   k.ac_saturated = k.Ac - k.k_aw * k.Bc.col(0) * k.Cc.row(0);
   return k;
@@ -196,8 +235,14 @@ LoopConstants make_constants(const LoopSpec& given) {
 class ClosedLoopSystem final : public OdeSystem {
  public:
   ClosedLoopSystem(LoopConstants constants, std::unique_ptr<Plant> plant, bool limit_events)
-      : k_(std::move(constants)), plant_(std::move(plant)), limit_events_(limit_events && k_.limited) {
+      : k_(std::move(constants)),
+        plant_(std::move(plant)),
+        limit_events_(limit_events && k_.limited && !k_.sampled()),
+        nz_(k_.nc + (k_.sampled() ? 1 : 0)) {
     c_ = ControllerMatrices{k_.Ac, k_.Bc, k_.Cc, k_.Br, k_.Dc, k_.Dr};
+    d_ = k_.discrete;
+    w_ = Vector::Zero(2);
+    xc_next_ = Vector::Zero(k_.nc);
     u_ = k_.u_trim;
     y_ = Vector::Zero(k_.p);
     fx_ = Matrix::Zero(k_.n, k_.n);
@@ -213,10 +258,11 @@ class ClosedLoopSystem final : public OdeSystem {
     u_event_ = Vector::Zero(k_.m);
   }
   [[nodiscard]] std::unique_ptr<OdeSystem> clone() const override { return std::make_unique<ClosedLoopSystem>(*this); }
-  [[nodiscard]] int n_states() const override { return k_.n + k_.nc; }
+  [[nodiscard]] int n_states() const override { return k_.n + nz_; }
   [[nodiscard]] std::vector<std::string> state_names() const override {
     std::vector<std::string> names = plant_->state_names();
     for (int i = 0; i < k_.nc; ++i) names.push_back(fmt::format("controller_x{}", i + 1));
+    if (k_.sampled()) names.push_back("controller_v_held");
     return names;
   }
 
@@ -228,12 +274,13 @@ class ClosedLoopSystem final : public OdeSystem {
       k_.exogenous(t, u_);
     }  // without exogenous inputs u_ keeps u_trim (set at construction) but for the controlled one
     u_[k_.ci] = k_.u_trim[k_.ci];
-    if (k_.schedule) interpolate(*k_.schedule, u_[k_.schedule->input] + k_.schedule->offset, c_);
+    if (k_.schedule && !k_.sampled()) interpolate(*k_.schedule, u_[k_.schedule->input] + k_.schedule->offset, c_);
     plant_->output(k_.mo, z.head(k_.n), u_, y_);
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
     const double e = k_.F * r - k_.H * measured;
-    const double v = controller_state_output(z) + c_.Dc * e + c_.Dr * r;
+    // Sampled: the output held since the last sample instant.
+    const double v = k_.sampled() ? z[k_.n + k_.nc] : controller_state_output(z) + c_.Dc * e + c_.Dr * r;
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -248,6 +295,10 @@ class ClosedLoopSystem final : public OdeSystem {
   void rhs(double t, VectorConstRef z, VectorRef zdot) override {
     const LoopSignals s = loop_signals(t, z);
     plant_->f(z.head(k_.n), u_, zdot.head(k_.n));
+    if (k_.sampled()) {
+      zdot.tail(nz_).setZero();  // discrete state and held output change only at the samples
+      return;
+    }
     if (k_.nc == 0) return;
     if (clamped()) {
       zdot.tail(k_.nc).setZero();  // conditional integration: hold the controller while clamped
@@ -265,6 +316,8 @@ class ClosedLoopSystem final : public OdeSystem {
   EventResponse event_action(std::size_t i, double t, VectorRef z) override;
   void initialize(double t0, VectorConstRef z0) override;
   [[nodiscard]] std::shared_ptr<const LinearStructure> linear_structure() const override;
+  [[nodiscard]] double sample_period_s() const override { return k_.sample_time_s; }
+  void sample_update(double t, VectorRef z) override;
 
   [[nodiscard]] std::vector<SignalInfo> signals() const override;
   void evaluate_signals(double t, VectorConstRef z, VectorRef out) override;
@@ -323,6 +376,7 @@ class ClosedLoopSystem final : public OdeSystem {
   LoopConstants k_;
   PlantHandle plant_;  ///< Cloned with the loop.
   bool limit_events_{false};
+  int nz_{0};  ///< The loop's states after the plant's: n_c, and the held output when sampled.
   // Conditional-integration mode, switched only by events (so the right-hand side is smooth
   // between events and cannot chatter): set when the demanded input crosses a limit outwards,
   // cleared when the controller's own dynamics C_c·x_c' turn back inwards.
@@ -330,6 +384,8 @@ class ClosedLoopSystem final : public OdeSystem {
   bool clamped_low_{false};
   // Work buffers, sized once.
   ControllerMatrices c_;  ///< The controller now (scheduled: at the last evaluation's variable).
+  DiscreteStateSpace d_;  ///< Sampled: the discrete controller (scheduled: at the last sample's variable).
+  Vector w_, xc_next_;    ///< Sampled: [e; r] at the sample, and Φ x_c + Γ w.
   Vector u_, y_;
   Matrix fx_, fu_, gx_, gu_;
   Vector fu_c_, fu_scaled_;
@@ -352,6 +408,10 @@ void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
   }
   fu_scaled_ = c_.Dc * fu_c_;
   J.topLeftCorner(n, n) = fx_;
+  if (k_.sampled()) {
+    J.col(n + nc).head(n) = fu_c_;  // only the held output drives the plant between samples
+    return;
+  }
   J.topLeftCorner(n, n).noalias() += fu_scaled_ * de_dx_;
   if (nc == 0) return;
   J.topRightCorner(n, nc).noalias() = fu_c_ * c_.Cc.row(0);
@@ -439,9 +499,14 @@ std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() cons
   ClosedLoopSystem probe(*this);
   const int n = k_.n;
   const int nc = k_.nc;
-  Vector z0 = Vector::Zero(n + nc);
-  Matrix A = Matrix::Zero(n + nc, n + nc);
+  Vector z0 = Vector::Zero(n + nz_);
+  Matrix A = Matrix::Zero(n + nz_, n + nz_);
   probe.jacobian(0.0, z0, A);
+  if (k_.sampled()) {
+    // Between samples r enters nothing (it acts through the updates): B = 0.
+    return std::make_shared<const LinearStructure>(
+        LinearStructure{A, Matrix::Zero(n + nz_, 1), [](double, VectorRef u) { u[0] = 0.0; }});
+  }
   // Input r enters through e = F·r and the 2-DOF terms: ∂z'/∂r = [f_u·e_c·(D_c·F + D_r); B_c·F + B_r].
   Matrix fx(n, n), fu(n, k_.m);
   probe.plant_->jacobian(Vector::Zero(n), k_.u_trim, fx, fu);
@@ -450,6 +515,25 @@ std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() cons
   if (nc > 0) B.bottomRows(nc) = k_.Bc.col(0) * k_.F + k_.Br;
   return std::make_shared<const LinearStructure>(
       LinearStructure{A, B, [reference = k_.reference](double t, VectorRef u) { u[0] = reference(t); }});
+}
+
+void ClosedLoopSystem::sample_update(double t, VectorRef z) {
+  const LoopSignals s = loop_signals(t, z);  // e(t_k), r(t_k); also the scheduling variable in u_
+  if (k_.schedule) {
+    interpolate(*k_.schedule, u_[k_.schedule->input] + k_.schedule->offset, c_);
+    d_ = c2d(two_input(c_), k_.sample_time_s, k_.discretization, k_.prewarp_rad_per_s);
+  }
+  w_ << s.error, s.reference;
+  const int nc = k_.nc;
+  // v[k] = C_d x_c[k] + D_d w[k] from the state before the update, then x_c[k+1] = Φ x_c[k] + Γ w[k].
+  double v = d_.D.row(0).dot(w_);
+  if (nc > 0) {
+    v += d_.C.row(0).dot(z.segment(k_.n, nc));
+    xc_next_.noalias() = d_.Phi * z.segment(k_.n, nc);
+    xc_next_.noalias() += d_.Gamma * w_;
+    z.segment(k_.n, nc) = xc_next_;
+  }
+  z[k_.n + nc] = v;
 }
 
 std::vector<SignalInfo> ClosedLoopSystem::signals() const {
@@ -486,12 +570,17 @@ ClosedLoop make_closed_loop(const LoopSpec& spec) {
   LoopConstants constants = make_constants(spec);
   ClosedLoop loop;
   loop.n_plant = constants.n;
-  loop.n_controller = constants.nc;
-  loop.z0 = Vector::Zero(constants.n + constants.nc);
+  loop.n_controller = constants.nc + (constants.sampled() ? 1 : 0);
+  loop.z0 = Vector::Zero(constants.n + loop.n_controller);
   loop.z0.head(constants.n) = spec.x_trim;
   loop.problem = make_problem(std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(),
                                                                  spec.limit_events));
   return loop;
+}
+
+StateSpace two_input_controller(const ControllerRealization& controller) {
+  controller.feedback.check_dimensions();
+  return two_input(matrices_of(controller));
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {

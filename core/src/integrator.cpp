@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -143,11 +144,99 @@ IntegratorResult Integrator::integrate(const OdeProblem& problem, double t0, Vec
     previous = ti;
   }
 
+  const double period = problem.sampled.period_s;
+  require(std::isfinite(period) && period >= 0.0, "{}: sample period {} s must be finite and ≥ 0", who, period);
+  require(period == 0.0 || static_cast<bool>(problem.sampled.update), "{}: a sampled problem needs an update", who);
+
   if (problem.initialize) problem.initialize(t0, x0);
   const auto start = std::chrono::steady_clock::now();
-  IntegratorResult result = do_integrate(problem, t0, x0, options);
+  IntegratorResult result =
+      period > 0.0 ? integrate_sampled(problem, t0, x0, options) : do_integrate(problem, t0, x0, options);
   result.solver = who;
   result.stats.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+namespace {
+
+/// Adds one segment's counters to the run's.
+void accumulate(IntegratorStats& total, const IntegratorStats& segment) {
+  total.steps += segment.steps;
+  total.rhs_evals += segment.rhs_evals;
+  total.jacobian_evals += segment.jacobian_evals;
+  total.error_test_failures += segment.error_test_failures;
+  total.nonlinear_iterations += segment.nonlinear_iterations;
+  total.nonlinear_failures += segment.nonlinear_failures;
+  total.linear_setups += segment.linear_setups;
+  total.events += segment.events;
+  if (segment.last_step_s > 0.0) total.last_step_s = segment.last_step_s;
+}
+
+}  // namespace
+
+IntegratorResult Integrator::integrate_sampled(const OdeProblem& problem, double t0, VectorConstRef x0,
+                                               const IntegratorOptions& options) const {
+  const double period = problem.sampled.period_s;
+  const std::vector<double>& outputs = options.output_times;
+  // Times within `same` of a sample instant are that instant: output grids built as i·Δt and
+  // sample instants k·T differ by rounding where they coincide.
+  const double same = 1e-9 * period;
+  IntegratorResult result;
+  reserve_outputs(result, options, problem.n_states);
+  Vector x = x0;
+  double t = t0;
+  auto k = static_cast<long long>(std::ceil((t0 - same) / period));
+  std::size_t next = 0;  // the next output time to record
+  // The update at t0 when t0 is a sample instant; outputs at t0 then show the updated state.
+  if (std::abs(static_cast<double>(k) * period - t0) <= same) {
+    problem.sampled.update(t0, x);
+    ++k;
+  }
+  for (; next < outputs.size() && outputs[next] <= t + same; ++next) record_output(result, options, outputs[next], x);
+
+  IntegratorOptions segment = options;
+  segment.output_observer = nullptr;  // the driver records (and shows) the user's outputs itself
+  while (next < outputs.size()) {
+    const double sample = static_cast<double>(k) * period;
+    const bool at_sample = sample <= outputs.back() + same;
+    const double end = at_sample ? sample : outputs.back();
+    segment.output_times.clear();
+    for (std::size_t i = next; i < outputs.size() && outputs[i] < end - same; ++i) segment.output_times.push_back(outputs[i]);
+    const std::size_t inside = segment.output_times.size();
+    segment.output_times.push_back(end);
+    if (options.max_total_steps > 0) {
+      segment.max_total_steps = options.max_total_steps - result.stats.steps;
+      if (segment.max_total_steps <= 0) {
+        result.status = IntegrationStatus::kFailure;
+        result.failure = {t, result.stats.last_step_s, "STEP_BUDGET",
+                          fmt::format("the run's budget of {} steps is spent", options.max_total_steps), x};
+        return result;
+      }
+    }
+    const IntegratorResult part = do_integrate(problem, t, x, segment);
+    accumulate(result.stats, part.stats);
+    result.events.insert(result.events.end(), part.events.begin(), part.events.end());
+    const std::size_t recorded = std::min(part.t.size(), inside);
+    for (std::size_t j = 0; j < recorded; ++j) record_output(result, options, part.t[j], part.x[j]);
+    next += recorded;
+    if (!part.ok()) {
+      result.status = part.status;
+      result.failure = part.failure;
+      return result;
+    }
+    const bool stopped = part.t.size() < segment.output_times.size() || part.t.back() < end;
+    if (stopped) {  // an event stopped the run: the result ends at the event time
+      if (part.t.size() > recorded) record_output(result, options, part.t.back(), part.x[part.t.size() - 1]);
+      return result;
+    }
+    x = part.x[part.t.size() - 1];
+    t = end;
+    if (at_sample) {
+      problem.sampled.update(t, x);
+      ++k;
+    }
+    for (; next < outputs.size() && outputs[next] <= t + same; ++next) record_output(result, options, outputs[next], x);
+  }
   return result;
 }
 

@@ -40,7 +40,8 @@ OdeProblem::OdeProblem(const OdeProblem& other)
       events(other.events),
       event_time_tolerance_s(other.event_time_tolerance_s),
       initialize(other.initialize),
-      linear(other.linear) {
+      linear(other.linear),
+      sampled(other.sampled) {
   if (other.system_) {
     system_ = other.system_->clone();
     bind_to_system();
@@ -72,6 +73,10 @@ void OdeProblem::bind_to_system() {
     events.push_back(std::move(e));
   }
   initialize = [s](double t0, VectorConstRef x0) { s->initialize(t0, x0); };
+  sampled = {};
+  if (s->sample_period_s() > 0.0) {
+    sampled = {s->sample_period_s(), [s](double t, VectorRef x) { s->sample_update(t, x); }};
+  }
 }
 
 OdeProblem make_problem(std::unique_ptr<OdeSystem> system) {

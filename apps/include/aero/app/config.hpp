@@ -8,6 +8,7 @@
 
 #include "aero/core/closed_loop.hpp"
 #include "aero/core/controllers.hpp"
+#include "aero/core/discretize.hpp"
 #include "aero/core/parameter.hpp"
 #include "aero/models/seed_plant.hpp"
 #include "aero/models/vehicle_plant.hpp"
@@ -59,6 +60,14 @@ struct ControllerConfig {
   NotchStage notch1{0.06, 52.0, 52.0};  ///< Aero notch (seed_model.md: ζ₁ 0.06, ω₁ 52 rad/s, p₁ 52 rad/s).
   NotchStage notch2{0.05, 14.0, 6.4};   ///< Suspension notch (seed_model.md: ζ₂ 0.05, ω₂ 14 rad/s, p₂ 6.4 rad/s).
   StateSpaceControllerConfig state_space;  ///< controller.type = "state-space" (default: empty, none given).
+  /// Sample time T of the controller as discrete-time code [s]; 0 = continuous (the report's
+  /// analogue design).
+  double sample_time_s{0.0};
+  /// c2d of the controller when sampled (kDiscretizationNames: "zoh", "tustin"). Default: zoh,
+  /// MATLAB's c2d default.
+  Discretization discretization{Discretization::kZoh};
+  /// Tustin prewarp frequency ω_p [rad/s]; 0 = none (MATLAB's c2d default: no prewarp).
+  double prewarp_rad_per_s{0.0};
 };
 
 struct ActuatorConfig {

@@ -93,12 +93,14 @@ struct ScenarioSetup {
 
 /// The step budget of a run when `solver.max_total_steps = 0`:
 ///   B = max(10⁵, 20·(N + ⌈(t_end − t0)·ρ⌉)) + (fixed step h > 0 ? ⌈(t_end − t0)/h⌉ + N : 0),
-/// N the number of output intervals, ρ the spectral radius of ∂f/∂x at the initial state [1/s].
+/// N the number of output intervals (plus ⌈(t_end − t0)/T⌉ sample intervals of a problem sampled
+/// every T: each is a restart), ρ the spectral radius of ∂f/∂x at the initial state [1/s].
 /// An explicit method resolves the fastest mode with O(1) steps per 1/ρ; an implicit one needs
 /// far fewer; 20× that plus 20 steps per output interval is generous for any run that makes
 /// progress (the default and high-fidelity runs take < 2 % of it), and bounds the time of one that
 /// cannot. A fixed-step back end gets exactly the steps its step asks for on top.
-[[nodiscard]] long derived_step_budget(const IntegratorOptions& options, double t0, double spectral_radius_per_s);
+[[nodiscard]] long derived_step_budget(const IntegratorOptions& options, double t0, double spectral_radius_per_s,
+                                       double sample_period_s = 0.0);
 
 /// Sets the run bounds of `options` (max_total_steps: solver.max_total_steps or derived_step_budget;
 /// min_step = solver.min_step_relative·(t_end − t0)) for `problem` started at (t0, x0).

@@ -15,12 +15,22 @@
 // exact back ends. The plant's own events (hard stops) are the loop's too, after the limit events;
 // its signals are reported with the loop's controller_output and error after its leading ones.
 //
+// Sampled data (LoopSpec::sample_time_s = T > 0): the controller runs as discrete-time code at
+// t_k = k·T, c2d of (A_c, [B_c, B_r], C_c, [D_c, D_r]) by ZOH or Tustin (discretize.hpp):
+//   v[k] = C_d x_c[k] + D_d·[e(t_k); r(t_k)],  x_c[k+1] = Φ x_c[k] + Γ·[e(t_k); r(t_k)],
+// and v is held (zero-order hold) until t_{k+1}. z = [x; x_c; v_held]: the discrete state and the
+// held output are states with zero derivative between samples, updated by the problem's
+// SampledUpdate, at which every back end stops and restarts (Integrator::integrate). A scheduled
+// controller is interpolated at the sample's speed and discretised there. The limit clamps v_held
+// (it changes only at samples, so no limit events); anti-windup modes are not supported sampled.
+//
 // The loop is a class with explicit state (ClosedLoopSystem in closed_loop.cpp: the clamp modes,
 // the plant with its modes, the work buffers are members); the problem owns it, so copies of the
 // problem are independent and can run on several threads.
 #pragma once
 
 #include "aero/core/controllers.hpp"
+#include "aero/core/discretize.hpp"
 #include "aero/core/enum_names.hpp"
 #include "aero/core/linearize.hpp"
 #include "aero/core/lti.hpp"
@@ -61,6 +71,9 @@ struct ControllerSchedule {
   std::vector<ControllerRealization> controllers;  ///< One per point, all of one size.
 };
 
+/// The controller as c2d sees it: (A_c, [B_c, B_r], C_c, [D_c, D_r]), inputs e then r.
+[[nodiscard]] StateSpace two_input_controller(const ControllerRealization& controller);
+
 /// The scheduled controller at one value of its variable (as the loop interpolates it).
 [[nodiscard]] ControllerRealization controller_at(const ControllerSchedule& schedule, double value);
 
@@ -93,6 +106,11 @@ struct LoopSpec {
   /// Optional limits [min, max] on the controlled plant input (absolute, e.g. motor torque [N·m]).
   std::optional<std::pair<double, double>> input_limits;
   AntiWindup anti_windup{AntiWindup::kNone};
+  /// Sampled-data controller: sample time T [s] (0 = continuous), its discretisation and the
+  /// Tustin prewarp frequency [rad/s] (0 = none).
+  double sample_time_s{0.0};
+  Discretization discretization{Discretization::kZoh};
+  double prewarp_rad_per_s{0.0};
   /// Add events at the saturation boundaries, so that the integrator restarts at each kink and
   /// the entries and exits are logged (needs a back end that supports events).
   bool limit_events{true};
@@ -112,16 +130,17 @@ struct LoopSignals {
 struct ClosedLoop {
   /// z' = F(t, z). The problem owns the loop (ClosedLoopSystem): copies are independent.
   OdeProblem problem;
-  Vector z0;            ///< [x_trim; 0].
+  Vector z0;            ///< [x_trim; 0] ([x_trim; 0; 0] sampled: the held output last).
   int n_plant{0};
-  int n_controller{0};
+  int n_controller{0};  ///< The controller's states (sampled: its discrete states and v_held).
   using Signals = LoopSignals;
   /// The loop signals at (t, z), from the loop the problem owns.
   [[nodiscard]] LoopSignals signals(double t, VectorConstRef z) const;
 };
 
 /// Throws std::invalid_argument for inconsistent sizes, a non-SISO or improper controller, a
-/// missing reference, or a direct feedthrough from the controlled input to the measured output.
+/// missing reference, or a direct feedthrough from the controlled input to the measured output;
+/// sampled, for a bad sample time or prewarp frequency and for anti-windup other than none.
 [[nodiscard]] ClosedLoop make_closed_loop(const LoopSpec& spec);
 
 /// T(s) = F·C·G/(1 + H·C·G) of a SISO plant G and controller C, normalised.

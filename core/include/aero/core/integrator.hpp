@@ -167,6 +167,10 @@ class Integrator {
   virtual ~Integrator() = default;
 
   /// Integrates `problem` from (t0, x0) to the last output time, recording x at each output time.
+  /// A sampled problem (OdeProblem::sampled) is integrated in segments between its sample
+  /// instants t_k = k·T: the back end stops at each t_k, the update runs, and the back end restarts
+  /// there; the result gathers the segments' outputs, events and statistics (max_total_steps then
+  /// bounds the accepted steps of all segments together).
   /// Throws std::invalid_argument for bad input (naming what is wrong), including a problem the
   /// back end's capabilities exclude (unsupported_reason); a solver failure is not thrown but
   /// returned with status kFailure and the point where it happened. When an event action returns
@@ -189,6 +193,9 @@ class Integrator {
   /// problem within the capabilities).
   virtual IntegratorResult do_integrate(const OdeProblem& problem, double t0, VectorConstRef x0,
                                         const IntegratorOptions& options) const = 0;
+  /// do_integrate on each interval between the sample instants of a sampled problem.
+  IntegratorResult integrate_sampled(const OdeProblem& problem, double t0, VectorConstRef x0,
+                                     const IntegratorOptions& options) const;
 
   std::string name_;
   IntegratorCapabilities capabilities_;

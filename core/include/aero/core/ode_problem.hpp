@@ -62,6 +62,18 @@ struct LinearStructure {
   std::function<void(double t, VectorRef u)> input;  ///< u(t), written into a vector of size m.
 };
 
+/// A sampled-data part of a problem (a controller running as discrete-time code): at every
+/// sample instant t_k = k·period_s the common driver (Integrator::integrate) stops the back end
+/// exactly there, calls `update(t_k, x)`, which may change x (the discrete state and the output it
+/// holds until the next sample), and restarts the back end from the updated state. Between samples
+/// the right-hand side must give those states zero derivative, so every back end integrates the
+/// continuous part exactly as it would any other problem. An output time at a sample instant
+/// reports the state after the update. period_s = 0: no sampling.
+struct SampledUpdate {
+  double period_s{0.0};                                 ///< T [s]; > 0 when sampled.
+  std::function<void(double t, VectorRef x)> update;  ///< The discrete update at t_k.
+};
+
 struct OdeProblem {
   int n_states{0};                       ///< Dimension of x.
   RhsFunction rhs;                       ///< Right-hand side f(t, x). Required.
@@ -75,6 +87,8 @@ struct OdeProblem {
   std::function<void(double t0, VectorConstRef x0)> initialize;
   /// Set when the problem is LTI (make_lti_problem, linear closed loops); null otherwise.
   std::shared_ptr<const LinearStructure> linear;
+  /// Optional sampled-data updates (SampledUpdate); period 0 = a purely continuous problem.
+  SampledUpdate sampled;
 
   [[nodiscard]] bool has_jacobian() const { return static_cast<bool>(jacobian); }
 

@@ -54,6 +54,10 @@ class OdeSystem {
   virtual EventResponse event_action(std::size_t i, double t, VectorRef x);
   /// Sets the modes from the initial state (every integration starts from the modes x0 implies).
   virtual void initialize(double /*t0*/, VectorConstRef /*x0*/) {}
+  /// The sample period T [s] of a sampled-data part (SampledUpdate), 0 = none.
+  [[nodiscard]] virtual double sample_period_s() const { return 0.0; }
+  /// The discrete update at a sample instant t_k (called only when sample_period_s() > 0).
+  virtual void sample_update(double /*t*/, VectorRef /*x*/) {}
   /// The LTI structure for exact back ends, or null.
   [[nodiscard]] virtual std::shared_ptr<const LinearStructure> linear_structure() const { return nullptr; }
 
