@@ -33,7 +33,7 @@ target_link_libraries(test_models PRIVATE aero::models)
 
 aero_add_test_exe(test_app test_config.cpp test_parameter_docs.cpp test_open_loop.cpp test_closed_loop.cpp test_study.cpp
   test_concurrency.cpp
-  test_lti_design.cpp test_linearization_study.cpp test_design.cpp)
+  test_lti_design.cpp test_linearization_study.cpp test_design.cpp test_sampled.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(test_app PRIVATE aero::app Boost::headers Threads::Threads)
 target_compile_definitions(test_app PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,180 @@
+// Sampled-data controllers (issue 15, item 3): the loop with its controller as discrete-time code,
+// the plant integrated exactly between the sample instants by every back end.
+#include "aero/app/scenario.hpp"
+#include "aero/core/closed_loop.hpp"
+#include "aero/core/discretize.hpp"
+#include "aero/core/linearize.hpp"
+#include "aero/core/lti_response.hpp"
+#include "aero/core/plant.hpp"
+#include "aero/solvers/registry.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+using namespace aero;
+using namespace aero::app;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+/// The seed loop's plant from torque to ΔF_f, linearised at the trim point.
+StateSpace seed_plant(const ScenarioSetup& s) {
+  const StateSpace& g = s.linearization.system;
+  StateSpace p;
+  p.A = g.A;
+  p.B = g.B.col(models::vehicle::kTorqueCommand);
+  p.C = g.C.row(models::vehicle::kTractionDelta);
+  p.D = g.D.block(models::vehicle::kTractionDelta, models::vehicle::kTorqueCommand, 1, 1);
+  return p;
+}
+
+/// ρ of the seed's sampled loop (plant ZOH-discretised, double notch by c2d) at sample time T.
+double seed_sampled_radius(double sample_time_s, Discretization method = Discretization::kZoh) {
+  const ScenarioSetup s = make_setup(Config{});
+  const DiscreteStateSpace c = c2d(to_state_space(*s.controller), sample_time_s, method);
+  return largest_eigenvalue_modulus(sampled_loop_matrix(seed_plant(s), c, s.feedback_gain));
+}
+
+/// The sample grid k·T, k = 0 … K.
+std::vector<double> sample_grid(double sample_time_s, int samples) {
+  std::vector<double> t(static_cast<std::size_t>(samples) + 1);
+  for (std::size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) * sample_time_s;
+  return t;
+}
+
+IntegratorOptions tight(std::vector<double> times, double fixed_step_s) {
+  IntegratorOptions o;
+  o.rtol = 1e-10;
+  o.atol = 1e-12;
+  o.output_times = std::move(times);
+  o.fixed_step = fixed_step_s;  // for fixed-step back ends; adaptive ones ignore it
+  return o;
+}
+
+/// The seed loop (default config) on one plant with the controller sampled every T.
+ScenarioProblem seed_sampled(double sample_time_s, PlantSelection plant, double t_end_s = 0.2) {
+  Config config;
+  config.controller.sample_time_s = sample_time_s;
+  config.scenario.t_end_s = t_end_s;
+  const ScenarioSetup setup = make_setup(config);
+  return build_scenario(config, setup, plant).front();
+}
+
+double traction(const ScenarioProblem& sp, double t, VectorConstRef z) {
+  Vector out(static_cast<Eigen::Index>(sp.signals.size()));
+  sp.evaluate_signals(t, z, out);
+  return out[signal_index(sp.signals, "traction")];
+}
+
+}  // namespace
+
+TEST_CASE("first-order plant under a discrete integral controller follows its closed-form recursion", "[sampled]") {
+  // x' = −a x + b v, y = x; C(s) = k_i/s by ZOH: x_c[k+1] = x_c[k] + T e[k], v[k] = k_i x_c[k],
+  // e[k] = r − y(t_k), v held on [t_k, t_{k+1}). Exactly between samples:
+  // x[k+1] = φ x[k] + γ v[k], φ = e^{−aT}, γ = b(1 − φ)/a (hand recursion, std::exp only).
+  const double a = 5.0, b = 2.0, ki = 30.0, t = 0.01, r = 1.5;
+  StateSpace plant;
+  plant.A = Matrix::Constant(1, 1, -a);
+  plant.B = Matrix::Constant(1, 1, b);
+  plant.C = Matrix::Constant(1, 1, 1.0);
+  plant.D = Matrix::Zero(1, 1);
+  StateSpace integral;
+  integral.A = Matrix::Zero(1, 1);
+  integral.B = Matrix::Constant(1, 1, 1.0);
+  integral.C = Matrix::Constant(1, 1, ki);
+  integral.D = Matrix::Zero(1, 1);
+  LoopSpec spec;
+  spec.plant = make_plant(to_control_system(plant), true);
+  spec.x_trim = Vector::Zero(1);
+  spec.u_trim = Vector::Zero(1);
+  spec.controller = integral;
+  spec.reference = [r](double) { return r; };
+  spec.sample_time_s = t;
+  const ClosedLoop loop = make_closed_loop(spec);
+  REQUIRE(loop.problem.sampled.period_s == t);
+  REQUIRE(loop.n_controller == 2);  // x_c and the held v
+
+  const int samples = 60;
+  std::vector<double> x_ref(samples + 1), xc_ref(samples + 1);
+  const double phi = std::exp(-a * t);
+  const double gamma = b * (1.0 - phi) / a;
+  double x = 0.0, xc = 0.0;
+  for (int k = 0; k <= samples; ++k) {
+    x_ref[static_cast<std::size_t>(k)] = x;
+    const double v = ki * xc;
+    xc += t * (r - x);
+    xc_ref[static_cast<std::size_t>(k)] = xc;  // outputs at t_k show the state after the update
+    x = phi * x + gamma * v;
+  }
+  for (const IntegratorEntry& entry : solvers::registered_integrators()) {
+    if (!unsupported_reason(entry.name, entry.capabilities, loop.problem).empty()) continue;
+    INFO(entry.name);
+    const IntegratorResult res =
+        entry.make()->integrate(loop.problem, 0.0, loop.z0, tight(sample_grid(t, samples), t / 50.0));
+    REQUIRE(res.ok());
+    REQUIRE(res.t.size() == static_cast<std::size_t>(samples) + 1);
+    for (int k = 0; k <= samples; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      CHECK_THAT(res.x[i][0], WithinAbs(x_ref[i], 1e-8 * r));
+      CHECK_THAT(res.x[i][1], WithinAbs(xc_ref[i], 1e-8 * r * t * samples));
+    }
+  }
+}
+
+TEST_CASE("the simulated seed loop at the samples equals the discrete loop the eigenvalues come from", "[sampled]") {
+  // Second method for the stability verdicts below: the recursion of the ZOH-discretised linear
+  // plant and the c2d controller, against the sampled loop integrated by the exact back end.
+  const double t = 2e-4;
+  const int samples = 1000;
+  Config config;
+  const ScenarioSetup s = make_setup(config);
+  const StateSpace p = seed_plant(s);
+  const DiscreteStateSpace c = c2d(to_state_space(*s.controller), t, Discretization::kZoh);
+  const ZohDiscretization pz = zoh_discretize(p.A, p.B, t);
+  const double r = config.scenario.demand_step_N;
+  Vector xp = Vector::Zero(p.A.rows());
+  Vector xc = Vector::Zero(c.Phi.rows());
+  std::vector<double> y_ref;
+  for (int k = 0; k <= samples; ++k) {
+    const double y = (p.C * xp)(0, 0);
+    y_ref.push_back(y);
+    const double e = s.prefilter * r - s.feedback_gain * y;
+    const double v = (c.C * xc)(0, 0) + c.D(0, 0) * e;
+    xc = c.Phi * xc + c.Gamma * e;
+    xp = pz.Phi * xp + pz.Gamma * v;
+  }
+  ScenarioProblem sp = seed_sampled(t, PlantSelection::kLinear);
+  const IntegratorResult res =
+      solvers::make_integrator("exact-lti")->integrate(sp.problem, 0.0, sp.x0, tight(sample_grid(t, samples), 0.0));
+  REQUIRE(res.ok());
+  double peak = 0.0;
+  for (double y : y_ref) peak = std::max(peak, std::abs(y));
+  for (std::size_t k = 0; k < y_ref.size(); k += 50) {
+    CHECK_THAT(traction(sp, res.t[k], res.x[k]), WithinAbs(y_ref[k], 1e-9 * peak));
+  }
+}
+
+TEST_CASE("the seed double notch sampled by ZOH is stable at 5 kHz and unstable at 1 kHz", "[sampled]") {
+  // The continuous seed loop keeps the aero mode at -0.0013 +- 49.68j rad/s (the notch nearly
+  // cancels it), so the half-sample delay of a ZOH controller is enough to destabilise it.
+  // Equivalent continuous growth rate sigma = ln(rho)/T of the slowest mode:
+  const auto sigma = [](double hz, Discretization m) { return std::log(seed_sampled_radius(1.0 / hz, m)) * hz; };
+  CHECK(sigma(5000.0, Discretization::kZoh) < 0.0);   // measured -7.6e-4 1/s
+  CHECK(sigma(1000.0, Discretization::kZoh) > 0.0);   // measured +1.5e-3 1/s: grows by e in ~11 min
+  // The slowest stable ZOH rate, by bisection on rho = 1 between 1 and 5 kHz.
+  double lo = 1000.0, hi = 5000.0;
+  while (hi - lo > 1.0) {
+    const double mid = 0.5 * (lo + hi);
+    (sigma(mid, Discretization::kZoh) < 0.0 ? hi : lo) = mid;
+  }
+  WARN("slowest stable ZOH rate of the seed double notch: " << hi << " Hz");
+  CHECK(hi > 2000.0);
+  CHECK(hi < 2500.0);
+  // Tustin adds no delay at DC and keeps the mode stable at 1 kHz (measured -1.5e-3 1/s).
+  CHECK(sigma(1000.0, Discretization::kTustin) < 0.0);
+}
+
