@@ -171,10 +171,105 @@ TEST_CASE("the seed double notch sampled by ZOH is stable at 5 kHz and unstable 
     const double mid = 0.5 * (lo + hi);
     (sigma(mid, Discretization::kZoh) < 0.0 ? hi : lo) = mid;
   }
-  WARN("slowest stable ZOH rate of the seed double notch: " << hi << " Hz");
+  INFO("slowest stable ZOH rate of the seed double notch: " << hi << " Hz");
   CHECK(hi > 2000.0);
   CHECK(hi < 2500.0);
   // Tustin adds no delay at DC and keeps the mode stable at 1 kHz (measured -1.5e-3 1/s).
   CHECK(sigma(1000.0, Discretization::kTustin) < 0.0);
 }
 
+
+namespace {
+
+/// ΔF_f on the scenario's output grid (1 ms) of the seed loop sampled every T (0: continuous).
+std::vector<double> seed_traction(double sample_time_s, PlantSelection plant, const std::string& solver,
+                                  double t_end_s) {
+  const ScenarioProblem sp = seed_sampled(sample_time_s, plant, t_end_s);
+  const IntegratorResult res =
+      solvers::make_integrator(solver)->integrate(sp.problem, 0.0, sp.x0, tight(sp.output_times, 1e-5));
+  res.require_success();
+  std::vector<double> y;
+  for (std::size_t k = 0; k < res.t.size(); ++k) y.push_back(traction(sp, res.t[k], res.x[k]));
+  return y;
+}
+
+double max_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double d = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) d = std::max(d, std::abs(a[k] - b[k]));
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("the sampled seed loop converges to the continuous loop as T falls, at first order", "[sampled]") {
+  // Second method: the continuous loop (exact back end). A ZOH controller acts like a delay of T/2,
+  // so the deviation halves with T.
+  const double t_end = 0.5;
+  const std::vector<double> continuous = seed_traction(0.0, PlantSelection::kLinear, "exact-lti", t_end);
+  std::vector<double> deviation;
+  for (const double t : {4e-4, 2e-4, 1e-4}) {
+    deviation.push_back(max_difference(seed_traction(t, PlantSelection::kLinear, "exact-lti", t_end), continuous));
+  }
+  INFO("max |y_T - y| [N] at T = 0.4, 0.2, 0.1 ms: " << deviation[0] << ", " << deviation[1] << ", " << deviation[2]);
+  CHECK_THAT(deviation[0] / deviation[1], WithinAbs(2.0, 0.2));
+  CHECK_THAT(deviation[1] / deviation[2], WithinAbs(2.0, 0.2));
+}
+
+TEST_CASE("every back end gives the same samples of the seed loop sampled at 5 kHz", "[sampled][conformance]") {
+  const double t = 2e-4;
+  const double t_end = 0.3;
+  for (const PlantSelection plant : {PlantSelection::kLinear, PlantSelection::kNonlinear}) {
+    const bool linear = plant == PlantSelection::kLinear;
+    const std::vector<double> ref = seed_traction(t, plant, linear ? "exact-lti" : "cvode-bdf", t_end);
+    double peak = 0.0;
+    for (double y : ref) peak = std::max(peak, std::abs(y));
+    const ScenarioProblem sp = seed_sampled(t, plant, t_end);
+    for (const IntegratorEntry& entry : solvers::registered_integrators()) {
+      if (!unsupported_reason(entry.name, entry.capabilities, sp.problem).empty()) continue;
+      const double d = max_difference(seed_traction(t, plant, entry.name, t_end), ref);
+      INFO((linear ? "linear " : "nonlinear ") << entry.name << ": max |dy| = " << d << " N of peak " << peak);
+      CHECK(d <= 1e-6 * peak);
+    }
+  }
+}
+
+namespace {
+
+std::string config_error(const std::vector<std::string>& sets) {
+  try {
+    (void)load_config(std::optional<std::string>{}, sets);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST_CASE("the sampling keys: defaults, values read, and what a sampled loop refuses", "[sampled][config]") {
+  const Config d = load_config(std::optional<std::string>{}, {});
+  CHECK(d.controller.sample_time_s == 0.0);
+  CHECK(d.controller.discretization == Discretization::kZoh);
+  CHECK(d.controller.prewarp_rad_per_s == 0.0);
+  const Config c = load_config(std::optional<std::string>{},
+                               {"controller.sample_time_s=0.001", "controller.discretization=\"tustin\"",
+                                "controller.prewarp_rad_per_s=50"});
+  CHECK(c.controller.sample_time_s == 0.001);
+  CHECK(c.controller.discretization == Discretization::kTustin);
+  CHECK(c.controller.prewarp_rad_per_s == 50.0);
+  CHECK_THAT(config_error({"controller.sample_time_s=-1e-3"}), Catch::Contains("controller.sample_time_s = -0.001"));
+  CHECK_THAT(config_error({"controller.discretization=\"foh\""}), Catch::Contains("controller.discretization"));
+  CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "controller.prewarp_rad_per_s=50"}),
+             Catch::Contains("controller.prewarp_rad_per_s = 50: prewarping applies to controller.discretization = "
+                             "\"tustin\" only"));
+  CHECK_THAT(config_error({"controller.sample_time_s=0.01", "controller.discretization=\"tustin\"",
+                           "controller.prewarp_rad_per_s=400"}),
+             Catch::Contains("Nyquist"));
+  CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "actuator.torque_limit_N_m=2",
+                           "controller.anti_windup=\"clamp\""}),
+             Catch::Contains("controller.anti_windup = \"clamp\" is not supported with a sampled controller "
+                             "(controller.sample_time_s = 0.001 s)"));
+  CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "controller.type=\"none\""}),
+             Catch::Contains("controller.sample_time_s = 0.001 s needs a controller"));
+}
