@@ -174,8 +174,18 @@ TEST_CASE("the seed double notch sampled by ZOH is stable at 5 kHz and unstable 
   INFO("slowest stable ZOH rate of the seed double notch: " << hi << " Hz");
   CHECK(hi > 2000.0);
   CHECK(hi < 2500.0);
-  // Tustin adds no delay at DC and keeps the mode stable at 1 kHz (measured -1.5e-3 1/s).
+  // Tustin keeps the mode stable at 1 kHz (measured -1.5e-3 1/s) and down to its own boundary.
   CHECK(sigma(1000.0, Discretization::kTustin) < 0.0);
+  lo = 50.0;   // measured +4.2e-3 1/s
+  hi = 1000.0;
+  CHECK(sigma(lo, Discretization::kTustin) > 0.0);
+  while (hi - lo > 1.0) {
+    const double mid = 0.5 * (lo + hi);
+    (sigma(mid, Discretization::kTustin) < 0.0 ? hi : lo) = mid;
+  }
+  INFO("slowest stable Tustin rate of the seed double notch: " << hi << " Hz");
+  CHECK(hi > 50.0);
+  CHECK(hi < 100.0);
 }
 
 

@@ -504,6 +504,31 @@ ScenarioResult run_scenario(const Config& config, PlantSelection plants, const S
   return run_scenario(config, make_setup(config), plants, metrics);
 }
 
+namespace {
+
+/// y_final of a sampled loop: the equilibrium of its continuous twin (the same loop with
+/// controller.sample_time_s = 0). ZOH and Tustin keep the controller's DC gain, H_d(1) = C(0), so
+/// both loops have the same steady state; the twin's equilibrium is found by Newton (final_value)
+/// from the sampled run's last plant and controller states (the held output dropped). Whether the
+/// sampled loop reaches it is the discrete loop's eigenvalues' question (sampled_loop_matrix).
+FinalValue sampled_final_value(const Config& config, const ScenarioSetup& setup, const ScenarioProblem& sampled,
+                               double t_end, const PlantRun& run) {
+  Config continuous = config;
+  continuous.controller.sample_time_s = 0.0;
+  const PlantSelection plant = sampled.plant == "linear" ? PlantSelection::kLinear : PlantSelection::kNonlinear;
+  const ScenarioProblem twin = build_scenario(continuous, setup, plant).front();
+  const Eigen::Index traction_slot = signal_index(twin.signals, "traction");
+  Vector values(static_cast<Eigen::Index>(twin.signals.size()));
+  const auto traction_at = [&twin, &values, t_end, traction_slot](VectorConstRef z) {
+    twin.evaluate_signals(t_end, z, values);
+    return values[traction_slot];
+  };
+  const Vector z_end = run.integration.x.back().head(twin.problem.n_states);
+  return final_value(twin.problem, t_end, z_end, traction_at, run.signal("traction"));
+}
+
+}  // namespace
+
 ScenarioResult run_scenario(const Config& config, ScenarioSetup setup, PlantSelection plants,
                             const StepInfoOptions& metrics) {
   validate(metrics);
@@ -539,8 +564,10 @@ ScenarioResult run_scenario(const Config& config, ScenarioSetup setup, PlantSele
         sp.evaluate_signals(t_end, z, values);
         return values[traction_slot];
       };
-      const FinalValue y_final =
-          final_value(sp.problem, t_end, r.integration.x.back(), traction_at, r.signal("traction"));
+      const FinalValue y_final = sp.problem.sampled.period_s > 0.0
+                                     ? sampled_final_value(config, result.setup, sp, t_end, r)
+                                     : final_value(sp.problem, t_end, r.integration.x.back(), traction_at,
+                                                   r.signal("traction"));
       result.final_value.push_back(y_final.value);
       result.final_value_source.push_back(y_final.from_equilibrium ? "equilibrium" : "last sample");
       // y_init = 0: the loop starts at trim, where the additional traction is zero.
