@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -282,4 +283,81 @@ TEST_CASE("the sampling keys: defaults, values read, and what a sampled loop ref
                              "(controller.sample_time_s = 0.001 s)"));
   CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "controller.type=\"none\""}),
              Catch::Contains("controller.sample_time_s = 0.001 s needs a controller"));
+}
+
+TEST_CASE("a sampled scheduled controller is interpolated and discretised at each sample", "[sampled]") {
+  // Plant x' = −a x + b u_0 with a second input u_1 = 0.5 that only schedules: the schedule's two
+  // integral controllers (k_i = 10 at u_1 = 0, 50 at u_1 = 1) at u_1 = 0.5 are the fixed controller
+  // controller_at(schedule, 0.5) (k_i = 30), so both sampled loops give the same samples.
+  const double a = 5.0, b = 2.0, t = 0.01;
+  StateSpace plant;
+  plant.A = Matrix::Constant(1, 1, -a);
+  plant.B = Matrix(1, 2);
+  plant.B << b, 0.0;
+  plant.C = Matrix::Constant(1, 1, 1.0);
+  plant.D = Matrix::Zero(1, 2);
+  const auto integral = [](double ki) {
+    ControllerRealization c;
+    c.feedback.A = Matrix::Zero(1, 1);
+    c.feedback.B = Matrix::Constant(1, 1, 1.0);
+    c.feedback.C = Matrix::Constant(1, 1, ki);
+    c.feedback.D = Matrix::Zero(1, 1);
+    return c;
+  };
+  ControllerSchedule schedule;
+  schedule.input = 1;
+  schedule.points = {0.0, 1.0};
+  schedule.controllers = {integral(10.0), integral(50.0)};
+  LoopSpec spec;
+  spec.plant = make_plant(to_control_system(plant), true);
+  spec.x_trim = Vector::Zero(1);
+  spec.u_trim = Vector::Zero(2);
+  spec.reference = [](double) { return 1.0; };
+  spec.exogenous = [](double, VectorRef u) { u[1] = 0.5; };
+  spec.sample_time_s = t;
+  LoopSpec fixed = spec;
+  fixed.controller = controller_at(schedule, 0.5).feedback;
+  REQUIRE(fixed.controller.C(0, 0) == 30.0);
+  spec.schedule = schedule;
+  const ClosedLoop scheduled_loop = make_closed_loop(spec);
+  const ClosedLoop fixed_loop = make_closed_loop(fixed);
+  const auto integrator = solvers::make_integrator("cvode-bdf");
+  const IntegratorResult s = integrator->integrate(scheduled_loop.problem, 0.0, scheduled_loop.z0, tight(sample_grid(t, 150), 0.0));
+  const IntegratorResult f = integrator->integrate(fixed_loop.problem, 0.0, fixed_loop.z0, tight(sample_grid(t, 150), 0.0));
+  REQUIRE(s.ok());
+  REQUIRE(f.ok());
+  for (std::size_t k = 0; k < s.t.size(); ++k) {
+    for (Eigen::Index i = 0; i < 3; ++i) CHECK_THAT(s.x[k][i], WithinAbs(f.x[k][i], 1e-12));
+  }
+  CHECK(std::abs(s.x[150][0] - 1.0) < 0.05);  // settled near r after 1.5 s: the runs are not trivially zero
+}
+
+TEST_CASE("the seed sampled at 1 kHz by ZOH grows at the rate its discrete eigenvalues predict", "[sampled]") {
+  // Simulation against the eigenvalues: after 100 s only the slow aero mode is left (the others
+  // decay at >= 0.47 1/s, by e^-47), so its amplitude from 100 to 300 s grows by e^{sigma*190 s}.
+  const double t = 1e-3;
+  const double sigma = std::log(seed_sampled_radius(t)) / t;  // +1.54e-3 1/s
+  Config config;
+  config.controller.sample_time_s = t;
+  config.scenario.t_end_s = 300.0;
+  const ScenarioSetup setup = make_setup(config);
+  const ScenarioProblem sp = build_scenario(config, setup, PlantSelection::kLinear).front();
+  const IntegratorResult res =
+      solvers::make_integrator("exact-lti")->integrate(sp.problem, 0.0, sp.x0, tight(sp.output_times, 0.0));
+  REQUIRE(res.ok());
+  const auto half_swing = [&](double from, double to) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t k = 0; k < res.t.size(); ++k) {
+      if (res.t[k] < from || res.t[k] >= to) continue;
+      const double y = traction(sp, res.t[k], res.x[k]);
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
+    }
+    return 0.5 * (hi - lo);
+  };
+  const double growth = half_swing(290.0, 300.0) / half_swing(100.0, 110.0);
+  INFO("amplitude growth 100-110 s -> 290-300 s: " << growth << ", predicted " << std::exp(sigma * 190.0));
+  CHECK(growth > 1.0);
+  // Peaks read off a 1 ms grid of a 126 ms period: each amplitude low by at most 1 − cos(π·1/126) = 3e-4.
+  CHECK_THAT(growth, WithinRel(std::exp(sigma * 190.0), 1e-3));
 }
