@@ -166,29 +166,25 @@ TEST_CASE("the seed double notch sampled by ZOH is stable at 5 kHz and unstable 
   const auto sigma = [](double hz, Discretization m) { return std::log(seed_sampled_radius(1.0 / hz, m)) * hz; };
   CHECK(sigma(5000.0, Discretization::kZoh) < 0.0);   // measured -7.6e-4 1/s
   CHECK(sigma(1000.0, Discretization::kZoh) > 0.0);   // measured +1.5e-3 1/s: grows by e in ~11 min
-  // The slowest stable ZOH rate, by bisection on rho = 1 between 1 and 5 kHz.
-  double lo = 1000.0, hi = 5000.0;
-  while (hi - lo > 1.0) {
-    const double mid = 0.5 * (lo + hi);
-    (sigma(mid, Discretization::kZoh) < 0.0 ? hi : lo) = mid;
-  }
-  INFO("slowest stable ZOH rate of the seed double notch: " << hi << " Hz");
-  CHECK(hi > 2000.0);
-  CHECK(hi < 2500.0);
+  // The slowest stable rates, by bisection on rho = 1 to 1 Hz (the simulation test below confirms
+  // the eigenvalue the verdict rests on).
+  const auto slowest_stable_hz = [&sigma](double unstable_hz, double stable_hz, Discretization m) {
+    while (stable_hz - unstable_hz > 1.0) {
+      const double mid = 0.5 * (unstable_hz + stable_hz);
+      (sigma(mid, m) < 0.0 ? stable_hz : unstable_hz) = mid;
+    }
+    return stable_hz;
+  };
+  const double zoh_hz = slowest_stable_hz(1000.0, 5000.0, Discretization::kZoh);
+  INFO("slowest stable ZOH rate of the seed double notch: " << zoh_hz << " Hz");
+  CHECK_THAT(zoh_hz, WithinAbs(2136.0, 1.0));  // measured 2135.74 Hz
   // Tustin keeps the mode stable at 1 kHz (measured -1.5e-3 1/s) and down to its own boundary.
   CHECK(sigma(1000.0, Discretization::kTustin) < 0.0);
-  lo = 50.0;   // measured +4.2e-3 1/s
-  hi = 1000.0;
-  CHECK(sigma(lo, Discretization::kTustin) > 0.0);
-  while (hi - lo > 1.0) {
-    const double mid = 0.5 * (lo + hi);
-    (sigma(mid, Discretization::kTustin) < 0.0 ? hi : lo) = mid;
-  }
-  INFO("slowest stable Tustin rate of the seed double notch: " << hi << " Hz");
-  CHECK(hi > 50.0);
-  CHECK(hi < 100.0);
+  CHECK(sigma(50.0, Discretization::kTustin) > 0.0);  // measured +4.2e-3 1/s
+  const double tustin_hz = slowest_stable_hz(50.0, 1000.0, Discretization::kTustin);
+  INFO("slowest stable Tustin rate of the seed double notch: " << tustin_hz << " Hz");
+  CHECK_THAT(tustin_hz, WithinAbs(75.0, 1.0));  // measured 75.05 Hz
 }
-
 
 namespace {
 
