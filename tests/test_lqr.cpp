@@ -177,3 +177,39 @@ TEST_CASE("design_lqi: refuses a MIMO plant, feedthrough and bad weights", "[lqr
   g.D(0, 0) = 1.0;
   CHECK_THROWS_WITH(aero::design_lqi(g, aero::LqiWeights{}), Catch::Contains("feedthrough"));
 }
+
+namespace {
+
+aero::Complex frequency_response(const Matrix& a, const Matrix& b, const Matrix& c, double d, aero::Complex s) {
+  const Eigen::MatrixXcd m = s * Eigen::MatrixXcd::Identity(a.rows(), a.cols()) - a.cast<aero::Complex>();
+  return (c.cast<aero::Complex>() * m.partialPivLu().solve(b.cast<aero::Complex>()))(0, 0) + d;
+}
+
+}  // namespace
+
+TEST_CASE("with_reference_filter shapes only the reference path: v = C e + (C (F_r - 1) + C_r F_r) r", "[lqr]") {
+  aero::LqiWeights w;
+  w.integral_weight = 50.0;
+  w.input_weight = 1e-3;
+  const aero::ControllerRealization k = aero::design_lqi(two_mode_plant(), w).controller;
+  const aero::StateSpace f = aero::mode_notch_filter(two_mode_plant(), 0.05, 1.0, 100.0);
+  REQUIRE(f.n_states() == 2);  // the 13 rad/s, zeta 0.02 mode only (the 52 rad/s one has zeta 0.3)
+  const aero::ControllerRealization shaped = aero::with_reference_filter(k, f);
+  const Matrix br = k.reference_input;
+  for (const double omega : {0.3, 5.0, 13.0, 40.0}) {
+    const aero::Complex s(0.0, omega);
+    const aero::Complex ce = frequency_response(k.feedback.A, k.feedback.B, k.feedback.C, k.feedback.D(0, 0), s);
+    const aero::Complex cr = frequency_response(k.feedback.A, br, k.feedback.C, k.reference_feedthrough, s);
+    const aero::Complex fr = frequency_response(f.A, f.B, f.C, f.D(0, 0), s);
+    const aero::StateSpace& g = shaped.feedback;
+    const aero::Complex ce_shaped = frequency_response(g.A, g.B, g.C, g.D(0, 0), s);
+    const aero::Complex cr_shaped =
+        frequency_response(g.A, Matrix(shaped.reference_input), g.C, shaped.reference_feedthrough, s);
+    CHECK(std::abs(ce_shaped - ce) < 1e-9 * std::abs(ce));
+    const aero::Complex expected = ce * (fr - 1.0) + cr * fr;
+    CHECK(std::abs(cr_shaped - expected) < 1e-9 * std::abs(expected));
+  }
+  // The notch's DC gain is 1, and it nearly cancels the mode: |F_r| at 13.0 rad/s is small.
+  CHECK(std::abs(frequency_response(f.A, f.B, f.C, f.D(0, 0), {0.0, 0.0})) == Approx(1.0).epsilon(1e-12));
+  CHECK(std::abs(frequency_response(f.A, f.B, f.C, f.D(0, 0), {0.0, 13.0})) < 0.1);
+}

@@ -54,7 +54,13 @@ StateSpace traction_plant(const Config& config) {
   return g;
 }
 
-ControllerDesign design_controller(const Config& config, const DesignTuning& tuning, const Vector& scaling) {
+StateSpace reference_filter(const StateSpace& plant, const DesignTuning& tuning) {
+  if (!(tuning.notch_max_damping > 0.0)) return StateSpace();
+  return mode_notch_filter(plant, tuning.notch_max_damping, 1.0, 100.0);
+}
+
+ControllerDesign design_controller(const Config& config, const DesignTuning& tuning, const Vector& scaling,
+                                   const StateSpace& filter) {
   ControllerDesign d;
   d.speed_m_per_s = config.plant.base.speed_m_per_s;
   d.plant = traction_plant(config);
@@ -70,12 +76,25 @@ ControllerDesign design_controller(const Config& config, const DesignTuning& tun
   d.weights.input_weight = 1.0;
   d.weights.integral_weight = std::pow(tuning.integral_bandwidth_rad_per_s / g0, 2);
   d.weights.output_weight = std::pow(tuning.output_weight / g0, 2);
-  d.weights.state_weight = tuning.state_weight;
+  d.weights.state_weight = Matrix::Zero(d.plant.n_states(), d.plant.n_states());
+  const auto weigh = [&d](const char* state, double weight) {
+    if (weight == 0.0) return;
+    const auto it = std::find(d.plant.state_names.begin(), d.plant.state_names.end(), state);
+    if (it == d.plant.state_names.end()) {
+      throw ConfigError(fmt::format("design: the configured plant has no state {} to weigh", state));
+    }
+    const auto i = static_cast<Eigen::Index>(it - d.plant.state_names.begin());
+    d.weights.state_weight(i, i) = weight * weight;
+  };
+  weigh("alpha_rate_rad_per_s", tuning.rate_weight_N_m_s_per_rad);
+  weigh("body_velocity_m_per_s", tuning.body_rate_weight_N_m_s_per_m);
   d.weights.measurement_noise = 1.0;
   d.weights.input_noise = std::pow(tuning.recovery / g0, 2);
   d.weights.state_noise = tuning.state_noise;
   d.weights.reference_to_observer = tuning.two_degrees_of_freedom;
   d.design = design_lqi(d.plant, d.weights, scaling);
+  const StateSpace f = filter.D.size() > 0 ? filter : reference_filter(d.plant, tuning);
+  if (f.n_states() > 0) d.design.controller = with_reference_filter(d.design.controller, f);
   return d;
 }
 
@@ -155,8 +174,13 @@ void DesignCommand::add_to(CLI::App& app) {
   cmd_->add_option("--output-weight", tuning_.output_weight, "w_y [-]: weight on the traction deviation, q_y = (w_y/G0)^2")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd_->add_option("--state-weight", tuning_.state_weight,
-                   "q_x [-]: weight on the balanced plant state (damps the lightly damped body and flap modes)")
+  cmd_->add_option("--rate-weight", tuning_.rate_weight_N_m_s_per_rad,
+                   "w_a [N*m*s/rad]: weight on the flap rate, as torque per rad/s (damps the flap mode)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd_->add_option("--body-rate-weight", tuning_.body_rate_weight_N_m_s_per_m,
+                   "w_b [N*m*s/m]: weight on the body's vertical velocity, as torque per m/s (damps the body mode; "
+                   "deflecting tyre only)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd_->add_option("--recovery", tuning_.recovery,
@@ -168,6 +192,10 @@ void DesignCommand::add_to(CLI::App& app) {
                    "sigma_x^2 [-]: white noise on every (balanced) plant state, relative to the input disturbance: "
                    "damps the observer's error on modes the input barely excites")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd_->add_option("--notch-damping", tuning_.notch_max_damping,
+                   "reference shaping: notch the demand at plant modes with damping below this (0 = none)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd_->add_flag("--one-dof{false}", tuning_.two_degrees_of_freedom,
                  "one degree of freedom: the observer sees only the error (default: it is told the demand)");
@@ -221,12 +249,15 @@ int DesignCommand::run() const {
   } else {
     // One set of state coordinates for every point (the balancing at the configured speed), so the
     // schedule's matrices can be interpolated.
-    const Vector scaling = balancing_scaling(traction_plant(config));
+    const StateSpace reference_plant = traction_plant(config);
+    const Vector scaling = balancing_scaling(reference_plant);
+    StateSpace filter = reference_filter(reference_plant, tuning_);
+    if (filter.D.size() == 0) filter.D = Matrix::Constant(1, 1, 1.0);  // none, the same at every point
     for (const double v : speeds_) {
       Config at = config;
       at.plant.base.speed_m_per_s = v;
       validate_config(at);
-      designs.push_back(design_controller(at, tuning_, scaling));
+      designs.push_back(design_controller(at, tuning_, scaling, filter));
     }
   }
   std::string provenance = "activeaero design --method " + method_;
@@ -240,10 +271,12 @@ int DesignCommand::run() const {
   j["method"] = method_;
   j["tuning"] = {{"integral_bandwidth_rad_per_s", tuning_.integral_bandwidth_rad_per_s},
                  {"output_weight", tuning_.output_weight},
-                 {"state_weight", tuning_.state_weight},
+                 {"rate_weight_N_m_s_per_rad", tuning_.rate_weight_N_m_s_per_rad},
+                 {"body_rate_weight_N_m_s_per_m", tuning_.body_rate_weight_N_m_s_per_m},
                  {"recovery", tuning_.recovery},
                  {"state_noise", tuning_.state_noise},
-                 {"two_degrees_of_freedom", tuning_.two_degrees_of_freedom}};
+                 {"two_degrees_of_freedom", tuning_.two_degrees_of_freedom},
+                 {"notch_max_damping", tuning_.notch_max_damping}};
   j["points"] = nlohmann::json::array();
   for (const ControllerDesign& d : designs) {
     Config at = designed;
@@ -258,9 +291,10 @@ int DesignCommand::run() const {
     std::cout << j.dump(2) << '\n';
     return 0;
   }
-  std::cout << fmt::format("LQI design ({}): omega_i = {} rad/s, w_y = {}, q_x = {}, beta = {}, sigma_x^2 = {}\n",
+  std::cout << fmt::format("LQI design ({}): omega_i = {} rad/s, w_y = {}, w_a = {} N*m*s/rad, beta = {}, sigma_x^2 = {}\n",
                            tuning_.two_degrees_of_freedom ? "2-DOF" : "1-DOF", tuning_.integral_bandwidth_rad_per_s,
-                           tuning_.output_weight, tuning_.state_weight, tuning_.recovery, tuning_.state_noise);
+                           tuning_.output_weight, tuning_.rate_weight_N_m_s_per_rad, tuning_.recovery,
+                           tuning_.state_noise);
   for (const nlohmann::json& p : j["points"]) std::cout << point_text(p);
   std::cout << fmt::format("wrote {0}/controller.toml, {0}/design.json\n", out_dir_);
   return 0;

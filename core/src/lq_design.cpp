@@ -35,7 +35,6 @@ void check_weights(const LqiWeights& w) {
     }
   };
   non_negative(w.output_weight, "output weight");
-  non_negative(w.state_weight, "state weight");
   positive(w.integral_weight, "integral weight");
   positive(w.input_weight, "input weight");
   non_negative(w.input_noise, "input noise");
@@ -53,8 +52,8 @@ void check_plant(const StateSpace& g) {
   if (g.D(0, 0) != 0.0) throw std::invalid_argument("design_lqi: the plant has a direct feedthrough D != 0");
 }
 
-/// The regulator on z = [x; x_i], x_i' = r − y.
-RiccatiSolution augmented_regulator(const StateSpace& g, const LqiWeights& w) {
+/// The regulator on z = [x; x_i], x_i' = r − y; `qx` is Q_x in g's (scaled) coordinates.
+RiccatiSolution augmented_regulator(const StateSpace& g, const LqiWeights& w, const Matrix& qx) {
   const Eigen::Index n = g.n_states();
   Matrix a = Matrix::Zero(n + 1, n + 1);
   a.topLeftCorner(n, n) = g.A;
@@ -62,7 +61,8 @@ RiccatiSolution augmented_regulator(const StateSpace& g, const LqiWeights& w) {
   Matrix b = Matrix::Zero(n + 1, 1);
   b.topRows(n) = g.B;
   Matrix q = Matrix::Zero(n + 1, n + 1);
-  q.topLeftCorner(n, n) = w.output_weight * g.C.transpose() * g.C + w.state_weight * Matrix::Identity(n, n);
+  q.topLeftCorner(n, n) = w.output_weight * g.C.transpose() * g.C;
+  if (qx.size() > 0) q.topLeftCorner(n, n) += qx;
   q(n, n) = w.integral_weight;
   return lqr(a, b, q, Matrix::Constant(1, 1, w.input_weight));
 }
@@ -96,10 +96,18 @@ LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& w, const Vector&
     throw std::invalid_argument(fmt::format("design_lqi: the state scaling has {} entries for {} states, or one <= 0",
                                             scaling.size(), plant.n_states()));
   }
-  const StateSpace g = scaled(plant, scaling.size() ? scaling : balancing_scaling(plant));
+  const Vector d_scale = scaling.size() ? scaling : balancing_scaling(plant);
+  const StateSpace g = scaled(plant, d_scale);
+  if (w.state_weight.size() > 0 && (w.state_weight.rows() != plant.n_states() || w.state_weight.cols() != plant.n_states() ||
+                                    !w.state_weight.allFinite())) {
+    throw std::invalid_argument(fmt::format("design_lqi: Q_x is {}x{}, expected {}x{} and finite", w.state_weight.rows(),
+                                            w.state_weight.cols(), plant.n_states(), plant.n_states()));
+  }
+  // x = D·x_b, so xᵀQ_x x = x_bᵀ(D Q_x D)x_b.
+  const Matrix qx = w.state_weight.size() ? Matrix(d_scale.asDiagonal() * w.state_weight * d_scale.asDiagonal()) : Matrix();
   const Eigen::Index n = g.n_states();
   LqiDesign d;
-  d.regulator = augmented_regulator(g, w);
+  d.regulator = augmented_regulator(g, w, qx);
   d.observer_gain = observer_gain(g, w);
   const Matrix kx = d.regulator.K.leftCols(n);
   const double ki = d.regulator.K(0, n);
@@ -123,6 +131,48 @@ LqiDesign design_lqi(const StateSpace& plant, const LqiWeights& w, const Vector&
     d.controller.reference_input.head(n) = l.col(0);
   }
   return d;
+}
+
+ControllerRealization with_reference_filter(const ControllerRealization& k, const StateSpace& f) {
+  f.check_dimensions();
+  if (f.n_inputs() != 1 || f.n_outputs() != 1) throw std::invalid_argument("with_reference_filter: the filter must be SISO");
+  const StateSpace& c = k.feedback;
+  const Eigen::Index n = c.n_states(), nf = f.n_states();
+  const Vector br = k.reference_input.size() ? k.reference_input : Vector(Vector::Zero(n));
+  const double df = f.D(0, 0), d = c.D(0, 0), dr = k.reference_feedthrough;
+  ControllerRealization out;
+  StateSpace& g = out.feedback;
+  g.A = Matrix::Zero(n + nf, n + nf);
+  g.A.topLeftCorner(n, n) = c.A;
+  g.A.topRightCorner(n, nf) = (c.B + br) * f.C;
+  g.A.bottomRightCorner(nf, nf) = f.A;
+  g.B = Matrix::Zero(n + nf, 1);
+  g.B.topRows(n) = c.B;
+  g.C = Matrix::Zero(1, n + nf);
+  g.C.leftCols(n) = c.C;
+  g.C.rightCols(nf) = (d + dr) * f.C;
+  g.D = c.D;
+  out.reference_input = Vector::Zero(n + nf);
+  out.reference_input.head(n) = c.B.col(0) * (df - 1.0) + br * df;
+  out.reference_input.tail(nf) = f.B.col(0);
+  out.reference_feedthrough = d * (df - 1.0) + dr * df;
+  return out;
+}
+
+StateSpace mode_notch_filter(const StateSpace& plant, double max_damping, double min_w, double max_w) {
+  TransferFunction shape{{1.0}, {1.0}};
+  bool any = false;
+  for (const Mode& m : damp(plant.poles())) {
+    if (m.pole.imag() <= 0.0 || !(m.damping_ratio < max_damping) || m.natural_frequency_rad_per_s < min_w ||
+        m.natural_frequency_rad_per_s > max_w) {
+      continue;
+    }
+    const double w = m.natural_frequency_rad_per_s;
+    shape = series(shape, TransferFunction{{1.0, 2.0 * m.damping_ratio * w, w * w}, {1.0, 2.0 * 0.7 * w, w * w}});
+    any = true;
+  }
+  if (!any) return StateSpace{Matrix(0, 0), Matrix(0, 1), Matrix(1, 0), Matrix::Constant(1, 1, 1.0), {}, {}, {}};
+  return to_state_space(shape);
 }
 
 }  // namespace aero

@@ -23,16 +23,21 @@
 
 namespace aero::app {
 
-/// Defaults: tuned on configs/high-fidelity.toml at 40 m/s (issue 15's session of 2026-12-22):
-/// the linear loop's 0.25 s rise, 0.75 s settling, 8.2 dB / 66° margins, and the nonlinear 25 %-of-
-/// capacity step meeting the specification there (README, "Designing a controller").
+/// Defaults: the best of a search on configs/high-fidelity.toml scheduled at 20…60 m/s (issue 15's
+/// session of 2026-12-22; README, "Designing a controller"): margins ≥ 6 dB / 40° at every design
+/// speed, the 1 N steps meeting the specification from 30 m/s up.
 struct DesignTuning {
   double integral_bandwidth_rad_per_s{16.0};  ///< ω_i [rad/s].
   double output_weight{2.0};                 ///< w_y [-].
-  double state_weight{0.0};                  ///< q_x on the balanced plant state, relative to ρ [-].
-  double recovery{0.3};                      ///< β [-].
+  double rate_weight_N_m_s_per_rad{0.0};     ///< w_a: the flap rate α' weighted as torque, Q_x = w_a² on α' [N·m·s/rad].
+  double body_rate_weight_N_m_s_per_m{0.0};  ///< w_b: the body's vertical velocity weighted as torque [N·m·s/m].
+  double recovery{0.1};                      ///< β [-].
   double state_noise{1e-9};                  ///< σ_x² relative (LqiWeights::state_noise) [-].
   bool two_degrees_of_freedom{true};
+  /// Reference shaping: notches at the plant's modes with ζ below this in [1, 100] rad/s
+  /// (mode_notch_filter; the body mode, ζ 0.02 at 13.2 rad/s on the high-fidelity car); 0 = none
+  /// (default: the notch's lag cost more rise time than its ringing cost settling in that search).
+  double notch_max_damping{0.0};
 };
 
 /// The design at the configured operating point: the plant's SISO linearisation, the weights
@@ -42,17 +47,23 @@ struct ControllerDesign {
   double dc_gain_N_per_N_m{0.0};  ///< G0.
   StateSpace plant;               ///< τ̃ → ΔF_f at the trim point.
   LqiWeights weights;
-  LqiDesign design;
+  LqiDesign design;   ///< design.controller includes the reference filter.
 };
 
 /// The plant τ̃ → ΔF_f linearised at the configured trim point and speed.
 [[nodiscard]] StateSpace traction_plant(const Config& config);
 
 /// `scaling`: the observer's state coordinates (design_lqi); empty = the plant's balancing.
+/// `filter`: the reference filter; empty (no states, D = 1 or empty) = from this plant.
 /// Throws ConfigError when the plant has no authority at the trim point (G0 ≈ 0) and
 /// std::runtime_error (care's) when the Riccati equations have no stabilising solution.
 [[nodiscard]] ControllerDesign design_controller(const Config& config, const DesignTuning& tuning,
-                                                 const Vector& scaling = Vector());
+                                                 const Vector& scaling = Vector(),
+                                                 const StateSpace& filter = StateSpace());
+
+/// The reference filter for `tuning` from the plant at the configured speed (a schedule uses this
+/// one filter at every point, so that the points share their states).
+[[nodiscard]] StateSpace reference_filter(const StateSpace& plant, const DesignTuning& tuning);
 
 /// The [controller] fragment for `design`, with a header naming how it was made: type
 /// "state-space" for one design, "scheduled" on the designs' speeds for several (which must share

@@ -2,7 +2,7 @@
 // observer, for a SISO plant x' = Ax + Bu, y = Cx (no feedthrough).
 //
 // Regulator on the augmented state z = [x; x_i], x_i' = r − y:
-//   minimise ∫ q_y·y² + q_x·|x_b|² + q_i·x_i² + ρ·u² dt  (x_b: the balanced state, below)  ⇒  u = −K_x x − k_i x_i  (lqr on [[A, 0], [−C, 0]], [B; 0])
+//   minimise ∫ q_y·y² + xᵀQ_x x + q_i·x_i² + ρ·u² dt  ⇒  u = −K_x x − k_i x_i  (lqr on [[A, 0], [−C, 0]], [B; 0])
 // Observer (steady-state Kalman gain L, lqe): process noise W = σ_u²·BBᵀ + σ_x²·I (a disturbance
 // entering with the input, plus a small white noise on every state so that W > 0), measurement
 // noise V = σ_y². Large σ_u²/σ_y² moves the observer's poles out and recovers the full-state loop's
@@ -25,7 +25,7 @@ namespace aero {
 
 struct LqiWeights {
   double output_weight{0.0};       ///< q_y on y² [1/unit(y)²].
-  double state_weight{0.0};        ///< q_x on |x|² of the balanced state (damps every mode) [-].
+  Matrix state_weight;             ///< Q_x on xᵀQ_x x, in the plant's own coordinates (n×n, ≥ 0), or empty.
   double integral_weight{1.0};     ///< q_i on x_i² = (∫(r − y)dt)² [1/(unit(y)²·s²)].
   double input_weight{1.0};        ///< ρ on u² [1/unit(u)²].
   double input_noise{1.0};         ///< σ_u², input-disturbance intensity [unit(u)²·s].
@@ -40,6 +40,23 @@ struct LqiDesign {
   Matrix observer_gain;               ///< L (n×1).
   ComplexVector observer_poles;       ///< eig(A − LC).
 };
+
+/// The controller with a filter F_r(s) (SISO, proper) on the reference path only: it acts as if the
+/// demand were r_f = F_r·r, with the error e_f = e + (r_f − r), so the loop gain — and every
+/// margin — is unchanged while the reference response is shaped (e.g. notches at lightly damped
+/// plant modes so that a demand step does not ring them). With filter states x_f:
+///   x_f' = A_f x_f + B_f r,  r_f − r = C_f x_f + (D_f − 1) r,
+///   [x_c; x_f]' = [[A, (B + B_r) C_f], [0, A_f]] [x_c; x_f] + [B; 0] e + [B (D_f − 1) + B_r D_f; B_f] r,
+///   v = [C, (D + D_r) C_f] [x_c; x_f] + D e + (D (D_f − 1) + D_r D_f) r.
+[[nodiscard]] ControllerRealization with_reference_filter(const ControllerRealization& controller,
+                                                          const StateSpace& filter);
+
+/// Notches at the plant's lightly damped modes, for with_reference_filter: for each complex pole
+/// pair of `plant` with ζ < max_damping and ω in [min_frequency, max_frequency] rad/s,
+/// (s² + 2ζω s + ω²)/(s² + 2·0.7·ω s + ω²) (unit DC gain; the plant's own ζ in the numerator, so
+/// the pair is cancelled from the reference response), in series; empty when there is none.
+[[nodiscard]] StateSpace mode_notch_filter(const StateSpace& plant, double max_damping, double min_frequency_rad_per_s,
+                                           double max_frequency_rad_per_s);
 
 /// TB01ID's diagonal scaling D of [A B; C 0] (x = D·x_b balances the plant: A_b = D⁻¹AD).
 [[nodiscard]] Vector balancing_scaling(const StateSpace& plant);
