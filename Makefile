@@ -27,10 +27,15 @@ build-dev: deps
 	@cmake --preset dev >/dev/null
 	@cmake --build --preset dev -j $(JOBS)
 
+# After the seed reproduction: a controller designed for the high-fidelity car, and the report's
+# specification checked on the nonlinear car for the seed's double notch and for the design.
 run: build
 	@./build/bin/activeaero trim
 	@./build/bin/activeaero linearize
 	@./build/bin/activeaero simulate -o $(OUT)
+	@./build/bin/activeaero design -c configs/high-fidelity.toml --speeds 20,30,40,50,60 -o $(OUT)/design
+	@./build/bin/activeaero study spec -c configs/high-fidelity.toml -o $(OUT)/spec-seed
+	@./build/bin/activeaero study spec -c configs/high-fidelity.toml -c $(OUT)/design/controller.toml -o $(OUT)/spec-designed
 
 test-release: build
 	@ctest --preset release -j $(JOBS)
