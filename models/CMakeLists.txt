@@ -3,6 +3,7 @@ add_library(aero_models
   src/seed_plant.cpp
   src/vehicle_plant.cpp
   src/vehicle_system.cpp
+  src/vehicle_static_loop.cpp
   src/vehicle_parameters.cpp
   src/traction_capacity.cpp
 )

@@ -37,6 +37,10 @@ find_package(Threads REQUIRED)
 target_link_libraries(test_app PRIVATE aero::app Boost::headers Threads::Threads)
 target_compile_definitions(test_app PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+aero_add_test_exe(test_static_loop test_static_loop.cpp)
+target_link_libraries(test_static_loop PRIVATE aero::app)
+target_compile_definitions(test_static_loop PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # Its own executable: it replaces the global operator new to count allocations.
 aero_add_test_exe(test_allocations test_allocations.cpp)
 target_link_libraries(test_allocations PRIVATE aero::app)

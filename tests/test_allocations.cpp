@@ -5,6 +5,7 @@
 //   - an integration step allocates nothing on any back end: integrating the same problem over
 //     a longer interval with the same outputs takes many more steps but not one more allocation.
 #include "aero/app/scenario.hpp"
+#include "aero/core/static_loop.hpp"
 
 #include "aero/solvers/registry.hpp"
 
@@ -66,7 +67,10 @@ struct Case {
 std::vector<Case> cases() {
   Config open_loop;
   open_loop.controller.type = ControllerType::kNone;
+  Config stops;  // the seed loop on the general evaluation (the plant's events rule out the kernel)
+  stops.actuator.hard_stops = true;
   return {{"seed closed loop", Config{}},
+          {"seed closed loop with hard stops", stops},
           {"seed open loop", open_loop},
           {"high-fidelity closed loop", high_fidelity()},
           {"high-fidelity open loop", high_fidelity({"controller.type=\"none\""})}};
@@ -80,6 +84,8 @@ TEST_CASE("right-hand sides, Jacobians and event functions do not allocate", "[a
     for (ScenarioProblem sp : build_scenario(c.config, setup, PlantSelection::kBoth)) {
       INFO(c.label << ", " << sp.plant << " plant");
       const OdeProblem& problem = sp.problem;
+      // The default seed loop is evaluated by the fixed-size kernel (core/static_loop.hpp).
+      if (c.label == "seed closed loop" && sp.plant == "nonlinear") CHECK(uses_static_loop(problem));
       Vector x = sp.x0;
       x[0] += 1e-3;  // off the trim point, so every branch of the loop is taken
       Vector xdot(problem.n_states);

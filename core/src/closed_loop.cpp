@@ -1,5 +1,6 @@
 #include "aero/core/closed_loop.hpp"
 
+#include "aero/core/static_loop.hpp"
 #include "aero/core/trim.hpp"
 
 #include <fmt/format.h>
@@ -245,7 +246,14 @@ class ClosedLoopSystem final : public OdeSystem {
     return LoopSignals{r, e, v, applied, measured, saturated};
   }
 
+  /// Hands rhs and Jacobian to a fixed-size kernel of the same loop (static_loop.hpp).
+  void use_kernel(std::unique_ptr<LoopKernel> kernel) { kernel_ = LoopKernelHandle(std::move(kernel)); }
+  [[nodiscard]] bool has_kernel() const { return static_cast<bool>(kernel_); }
+  [[nodiscard]] RhsFunction direct_rhs() override { return kernel_ ? kernel_->bound_rhs() : nullptr; }
+  [[nodiscard]] JacobianFunction direct_jacobian() override { return kernel_ ? kernel_->bound_jacobian() : nullptr; }
+
   void rhs(double t, VectorConstRef z, VectorRef zdot) override {
+    if (kernel_) return kernel_->rhs(t, z.data(), zdot.data());
     const LoopSignals s = loop_signals(t, z);
     plant_->f(z.head(k_.n), u_, zdot.head(k_.n));
     if (k_.nc == 0) return;
@@ -322,6 +330,7 @@ class ClosedLoopSystem final : public OdeSystem {
 
   LoopConstants k_;
   PlantHandle plant_;  ///< Cloned with the loop.
+  LoopKernelHandle kernel_;  ///< Cloned with the loop; empty: the general evaluation below.
   bool limit_events_{false};
   // Conditional-integration mode, switched only by events (so the right-hand side is smooth
   // between events and cannot chatter): set when the demanded input crosses a limit outwards,
@@ -338,6 +347,7 @@ class ClosedLoopSystem final : public OdeSystem {
 };
 
 void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
+  if (kernel_) return kernel_->jacobian(t, z.data(), J);
   const LoopSignals s = loop_signals(t, z);  // also sets u_ to the input the plant sees
   const int n = k_.n;
   const int nc = k_.nc;
@@ -489,8 +499,10 @@ ClosedLoop make_closed_loop(const LoopSpec& spec) {
   loop.n_controller = constants.nc;
   loop.z0 = Vector::Zero(constants.n + constants.nc);
   loop.z0.head(constants.n) = spec.x_trim;
-  loop.problem = make_problem(std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(),
-                                                                 spec.limit_events));
+  auto system = std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(), spec.limit_events);
+  // A loop without limits, exogenous inputs and schedule may have a fixed-size kernel from its plant.
+  if (!spec.input_limits && !spec.exogenous && !spec.schedule) system->use_kernel(spec.plant->static_loop(spec));
+  loop.problem = make_problem(std::move(system));
   return loop;
 }
 
@@ -507,6 +519,11 @@ ControllerRealization controller_at(const ControllerSchedule& schedule, double v
   if (schedule.controllers.front().reference_input.size() > 0) out.reference_input = m.Br;
   out.reference_feedthrough = m.Dr;
   return out;
+}
+
+bool uses_static_loop(const OdeProblem& problem) {
+  const auto* loop = dynamic_cast<const ClosedLoopSystem*>(problem.system());
+  return loop != nullptr && loop->has_kernel();
 }
 
 TransferFunction closed_loop_transfer_function(const TransferFunction& controller, const TransferFunction& plant,

@@ -58,9 +58,13 @@ OdeProblem& OdeProblem::operator=(const OdeProblem& other) {
 void OdeProblem::bind_to_system() {
   OdeSystem* s = system_.get();
   n_states = s->n_states();
-  rhs = [s](double t, VectorConstRef x, VectorRef xdot) { s->rhs(t, x, xdot); };
+  rhs = s->direct_rhs();
+  if (!rhs) rhs = [s](double t, VectorConstRef x, VectorRef xdot) { s->rhs(t, x, xdot); };
   jacobian = nullptr;
-  if (s->has_jacobian()) jacobian = [s](double t, VectorConstRef x, MatrixRef J) { s->jacobian(t, x, J); };
+  if (s->has_jacobian()) {
+    jacobian = s->direct_jacobian();
+    if (!jacobian) jacobian = [s](double t, VectorConstRef x, MatrixRef J) { s->jacobian(t, x, J); };
+  }
   const std::vector<EventInfo> infos = s->events();
   events.clear();
   for (std::size_t i = 0; i < infos.size(); ++i) {

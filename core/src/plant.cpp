@@ -1,5 +1,7 @@
 #include "aero/core/plant.hpp"
 
+#include "aero/core/static_loop.hpp"
+
 #include <fmt/format.h>
 
 #include <stdexcept>
@@ -23,6 +25,8 @@ EventResponse Plant::event_action(std::size_t, VectorRef, const PlantInputSource
 void Plant::evaluate_signals(VectorConstRef, VectorConstRef, VectorRef out) {
   if (out.size() != 0) throw std::logic_error("Plant::evaluate_signals: the plant reports no signals");
 }
+
+std::unique_ptr<LoopKernel> Plant::static_loop(const LoopSpec&) const { return nullptr; }
 
 namespace {
 

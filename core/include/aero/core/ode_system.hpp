@@ -46,6 +46,11 @@ class OdeSystem {
   [[nodiscard]] virtual bool has_jacobian() const { return false; }
   /// J = ∂f/∂x at (t, x); J arrives sized n×n. Called only when has_jacobian().
   virtual void jacobian(double t, VectorConstRef x, MatrixRef J);
+  /// Optional: rhs and jacobian as functions bound to this object that skip the virtual calls
+  /// (a system that evaluates through a fixed-size kernel, static_loop.hpp); make_problem uses
+  /// them when given, and asks again for every copy. Empty (the default): rhs() and jacobian().
+  [[nodiscard]] virtual RhsFunction direct_rhs() { return nullptr; }
+  [[nodiscard]] virtual JacobianFunction direct_jacobian() { return nullptr; }
 
   [[nodiscard]] virtual std::vector<EventInfo> events() const { return {}; }
   /// g_i(t, x): event i happens where it changes sign.

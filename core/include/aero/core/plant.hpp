@@ -19,6 +19,9 @@
 
 namespace aero {
 
+struct LoopSpec;
+class LoopKernel;
+
 /// Writes the plant input vector at the state the caller is looking at (a loop computes it from
 /// its whole state, including the controller's). Passed to event functions and actions, which may
 /// need u at a state they have just changed.
@@ -84,6 +87,12 @@ class Plant {
   [[nodiscard]] virtual std::size_t n_leading_signals() const { return signals().size(); }
   /// Writes signals().size() values at (x, u). Allocation-free.
   virtual void evaluate_signals(VectorConstRef x, VectorConstRef u, VectorRef out);
+
+  /// A fixed-size evaluation of the closed loop `spec` around this plant in its current mode
+  /// (core/static_loop.hpp), or null (the default) when the plant has none for that loop.
+  /// make_closed_loop asks only for loops without input limits and exogenous inputs, and the
+  /// kernel must give the loop's derivatives as the general loop computes them.
+  [[nodiscard]] virtual std::unique_ptr<LoopKernel> static_loop(const LoopSpec& spec) const;
 };
 
 /// Owns a plant and copies it by clone(), so that a system holding one can keep the compiler's

@@ -79,6 +79,9 @@ class VehiclePlant final : public Plant {
   [[nodiscard]] std::vector<SignalInfo> signals() const override { return map_->signals(); }
   [[nodiscard]] std::size_t n_leading_signals() const override { return map_->n_leading_signals(); }
   void evaluate_signals(VectorConstRef x, VectorConstRef u, VectorRef out) override;
+  /// The seed loop's fixed-size kernel (models/src/vehicle_static_loop.cpp) when every extension
+  /// and the hard stops are off and the loop drives the torque command from ΔF_f; else null.
+  [[nodiscard]] std::unique_ptr<LoopKernel> static_loop(const LoopSpec& spec) const override;
 
   [[nodiscard]] const VehicleLayout& layout() const { return layout_; }
   [[nodiscard]] FlapMode mode() const { return mode_; }
