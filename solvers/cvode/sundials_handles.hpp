@@ -10,6 +10,9 @@
 // first and the CVODE memory last, so destruction runs in the reverse (correct) order.
 #pragma once
 
+#include "compiled_dense_solver.hpp"
+#include "serial_kernels.hpp"
+
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -79,10 +82,12 @@ Pointer require_allocated(Pointer p) {
 /// vectors CVODE clones from it: N_VLinearCombination and N_VScaleAddMulti, which CVODE uses to
 /// predict, interpolate (CVodeGetDky) and rescale its Nordsieck history, then run as one loop
 /// instead of one N_VLinearSum call per history vector — the same multiplications and additions in
-/// the same order (results bit-identical), a fraction of the calls.
+/// the same order (results bit-identical), a fraction of the calls. The hot-path operations are
+/// then replaced by compiled ones (serial_kernels.hpp).
 inline NVectorPtr make_serial_vector(sunindextype n, const Context& context) {
   NVectorPtr v = detail::require_allocated(NVectorPtr(N_VNew_Serial(n, context.get())));
   if (N_VEnableFusedOps_Serial(v.get(), SUNTRUE) != 0) throw std::runtime_error("N_VEnableFusedOps_Serial failed");
+  use_compiled_serial_kernels(v.get());
   return v;
 }
 
@@ -91,8 +96,12 @@ inline MatrixPtr make_dense_matrix(sunindextype rows, sunindextype cols, const C
   return detail::require_allocated(MatrixPtr(SUNDenseMatrix(rows, cols, context.get())));
 }
 
-/// Dense direct (LU) linear solver for template vector y and matrix a.
+/// Dense direct (LU) linear solver for template vector y and matrix a: the compiled fixed-size
+/// one (compiled_dense_solver.hpp) for up to kMaxCompiledDenseSize states, SUNLinSol_Dense beyond.
 inline LinearSolverPtr make_dense_linear_solver(const NVectorPtr& y, const MatrixPtr& a, const Context& context) {
+  if (SUNLinearSolver compiled = new_compiled_dense_solver(N_VGetLength(y.get()), context.get())) {
+    return LinearSolverPtr(compiled);
+  }
   return detail::require_allocated(LinearSolverPtr(SUNLinSol_Dense(y.get(), a.get(), context.get())));
 }
 
