@@ -23,7 +23,7 @@ aero_add_test_exe(test_core test_range_monitor.cpp test_lti.cpp test_linearize_t
   test_lqr.cpp)
 target_link_libraries(test_core PRIVATE aero::core)
 
-aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp)
+aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp test_fixed_size_paths.cpp)
 target_link_libraries(test_solvers PRIVATE aero::solvers aero_test_support Boost::headers)
 target_compile_definitions(test_solvers PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -5,7 +5,8 @@
 // produces a state inside an accepted one. A new explicit back end is a policy plus one line in
 // odeint_explicit_backends().
 // States are std::vector<double> with odeint's range_algebra (the odeint default; no allocation
-// per step once the steppers have sized their temporaries). Bulirsch–Stoer's controlled step is
+// per step once the steppers have sized their temporaries); dopri5 runs on std::array<double, N>
+// (array_algebra) when the problem has one of the sizes SizedExplicitIntegrator lists (issue 11). Bulirsch–Stoer's controlled step is
 // odeint's, transcribed (BulirschStoerStepper) because odeint's own allocates on every call.
 // BulirschStoerStepper is a derivative work of Boost.Odeint's bulirsch_stoer.hpp (Boost 1.74):
 //   Copyright 2011-2013 Mario Mulansky, Copyright 2011-2013 Karsten Ahnert,
@@ -46,10 +47,14 @@ constexpr const char* kBoostVersion = BOOST_LIB_VERSION;  // e.g. "1_74"
 /// The odeint "System" concept, by pointer so odeint's by-value copies cost nothing.
 struct SystemRef {
   OdeintSystem* sys;
-  void operator()(const State& z, State& zdot, double t) const { sys->rhs(z.data(), zdot.data(), t); }
+  template <class S>
+  void operator()(const S& z, S& zdot, double t) const {
+    sys->rhs(z.data(), zdot.data(), t);
+  }
 };
 
-void require_finite(const State& z, double t) {
+template <class S>
+void require_finite(const S& z, double t) {
   for (const double v : z) {
     if (!std::isfinite(v)) throw NonFiniteValue{fmt::format("the trial step to t = {:.17g} s gave a non-finite state", t)};
   }
@@ -57,9 +62,14 @@ void require_finite(const State& z, double t) {
 
 /// The point a step starts from, (t, z, f(t, z)), and the end of the trial step, (t_new, z_new, and
 /// f there for FSAL methods).
+template <class S>
 struct Point {
-  explicit Point(std::size_t n) : z(n), dz(n), z_new(n), dz_new(n) {}
-  State z, dz, z_new, dz_new;
+  explicit Point(Eigen::Index n)
+      : z(odeint_detail::make_state<S>(n)),
+        dz(odeint_detail::make_state<S>(n)),
+        z_new(odeint_detail::make_state<S>(n)),
+        dz_new(odeint_detail::make_state<S>(n)) {}
+  S z, dz, z_new, dz_new;
   double t{0.0};
   double t_new{0.0};
 };
@@ -67,7 +77,8 @@ struct Point {
 // ---- Method policies ----------------------------------------------------------------------------
 // Each provides:
 //   static constexpr bool kAdaptive; static constexpr int kStartOrder (for the initial step
-//   estimate); optionally static constexpr bool kDense, kFsal (default false); a constructor
+//   estimate); StateType (the odeint state) and Point (Point<StateType>);
+//   optionally static constexpr bool kDense, kFsal (default false); a constructor
 //   (OdeintSystem&, const IntegratorOptions&);
 //   bool try_step(SystemRef, Point&, double& dt)   one trial step from p.z into p.z_new (p.dz_new
 //                                                  for FSAL); dt in: the step, out: the proposal
@@ -76,7 +87,8 @@ struct Point {
 //   optionally void restart()                                 forget the step and order history
 
 /// odeint's controlled_runge_kutta around an error stepper: Dormand–Prince 5(4) (FSAL, with dense
-/// output) or Fehlberg 7(8) (neither, so outputs come from re-steps). Error test
+/// output) or Fehlberg 7(8) (neither, so outputs come from re-steps), on the stepper's state type
+/// (std::vector<double>, or std::array<double, N> for dopri5 at the sizes below). Error test
 /// max_i |err_i| / (atol + rtol·|z_i|) ≤ 1: default_error_checker with a_x = 1, a_dxdt = 0.
 template <class Stepper>
 class ControlledRungeKutta {
@@ -88,6 +100,8 @@ class ControlledRungeKutta {
       std::is_same_v<typename Stepper::stepper_category, odeint::explicit_error_stepper_fsal_tag>;
   static constexpr bool kDense = kFsal;  // dopri5's calc_state; odeint's other error steppers have none
   static constexpr int kStartOrder = Stepper::order_value;
+  using StateType = typename Stepper::state_type;
+  using Point = ::aero::solvers::Point<StateType>;
 
   ControlledRungeKutta(const OdeintSystem& sys, const IntegratorOptions& /*options*/)
       : controlled_(ErrorChecker(sys.atol(), sys.rtol(), 1.0, 0.0)) {}
@@ -100,12 +114,12 @@ class ControlledRungeKutta {
       return controlled_.try_step(f, p.z, p.dz, t, p.z_new, dt) == odeint::success;
     }
   }
-  void interpolate(const Point& p, double t, State& out) {
+  void interpolate(const Point& p, double t, StateType& out) {
     controlled_.stepper().calc_state(t, out, p.z, p.dz, p.t, p.z_new, p.dz_new, p.t_new);
   }
   /// One step of size t − t_old from the start of the accepted step (at most the accepted step, so
   /// at least as accurate).
-  void restep(SystemRef f, const Point& p, double t, State& out) {
+  void restep(SystemRef f, const Point& p, double t, StateType& out) {
     controlled_.stepper().do_step(f, p.z, p.dz, p.t, out, t - p.t);
   }
 
@@ -327,6 +341,8 @@ class BulirschStoer {
   using Stepper = BulirschStoerStepper;
   static constexpr bool kAdaptive = true;
   static constexpr int kStartOrder = 8;  // a typical working order of the extrapolation
+  using StateType = State;
+  using Point = ::aero::solvers::Point<State>;
 
   BulirschStoer(const OdeintSystem& sys, const IntegratorOptions& options)
       : stepper_(make(sys, options)), sub_(make(sys, options)), z_(static_cast<std::size_t>(sys.size())),
@@ -382,6 +398,8 @@ class FixedStepRk4 {
   using Stepper = odeint::runge_kutta4<State>;
   static constexpr bool kAdaptive = false;
   static constexpr int kStartOrder = Stepper::order_value;
+  using StateType = State;
+  using Point = ::aero::solvers::Point<State>;
 
   FixedStepRk4(const OdeintSystem& /*sys*/, const IntegratorOptions& /*options*/) {}
 
@@ -412,12 +430,12 @@ constexpr bool first_same_as_last() {
 template <class Method>
 class ExplicitAdapter {
  public:
-  using State = std::vector<double>;
+  using State = typename Method::StateType;
   static constexpr bool kDense = dense_output<Method>();
   static constexpr bool kFsal = first_same_as_last<Method>();
 
   ExplicitAdapter(OdeintSystem& sys, const IntegratorOptions& options)
-      : sys_(sys), method_(sys, options), p_(static_cast<std::size_t>(sys.size())) {}
+      : sys_(sys), method_(sys, options), p_(sys.size()) {}
 
   [[nodiscard]] bool adaptive() const { return Method::kAdaptive; }
   [[nodiscard]] bool dense() const { return kDense; }
@@ -463,16 +481,43 @@ class ExplicitAdapter {
  private:
   OdeintSystem& sys_;
   Method method_;
-  Point p_;
+  typename Method::Point p_;
 };
 
+/// Explicit method MethodOf<S> on a state S = std::array<double, N> when the problem has one of
+/// the sizes N listed (a fixed-size state: odeint's array_algebra, loops the compiler unrolls, no
+/// indirection), on S = std::vector<double> for any other size. Listed: 8 and 11, the seed and the
+/// high-fidelity loops with the default double-notch controller (4 + 4 and 7 + 4 states).
+template <template <class> class MethodOf, std::size_t... Sizes>
+class SizedExplicitIntegrator final : public detail::Backend {
+ public:
+  explicit SizedExplicitIntegrator(const detail::BackendInfo& info) : Backend(info) {}
+
+ private:
+  IntegratorResult do_integrate(const OdeProblem& problem, double t0, VectorConstRef x0,
+                                const IntegratorOptions& options) const override {
+    using odeint_detail::run_adapter;
+    const auto n = static_cast<std::size_t>(problem.n_states);
+    IntegratorResult result;
+    const bool fixed =
+        ((n == Sizes && (result = run_adapter<ExplicitAdapter<MethodOf<std::array<double, Sizes>>>>(problem, t0, x0,
+                                                                                                     options),
+                         true)) ||
+         ...);
+    if (!fixed) result = run_adapter<ExplicitAdapter<MethodOf<State>>>(problem, t0, x0, options);
+    return result;
+  }
+};
+
+template <class S>
+using Dopri5 = ControlledRungeKutta<odeint::runge_kutta_dopri5<S>>;
+
 /// The registration of explicit method `Method` of the given order: name, record, description.
-template <class Method>
+template <class Method, class Integrator = odeint_detail::OdeintIntegrator<ExplicitAdapter<Method>>>
 IntegratorEntry explicit_backend(const char* name, int order, const std::string& method) {
-  return detail::register_backend<odeint_detail::OdeintIntegrator<ExplicitAdapter<Method>>>(
-      {name,
-       {.adaptive = Method::kAdaptive, .order = order, .events = true},
-       fmt::format("Boost.Odeint {}: {}", kBoostVersion, method)});
+  return detail::register_backend<Integrator>({name,
+                                               {.adaptive = Method::kAdaptive, .order = order, .events = true},
+                                               fmt::format("Boost.Odeint {}: {}", kBoostVersion, method)});
 }
 
 }  // namespace
@@ -481,7 +526,7 @@ std::vector<IntegratorEntry> odeint_explicit_backends() {
   // Bulirsch–Stoer's order: odeint 1.74 extrapolates up to 9 midpoint sequences (n = 2, 4, …, 18;
   // m_k_max = 8), and the extrapolated value from k sequences is of order 2k.
   return {
-      explicit_backend<ControlledRungeKutta<odeint::runge_kutta_dopri5<State>>>(
+      explicit_backend<Dopri5<State>, SizedExplicitIntegrator<Dopri5, 8, 11>>(
           "odeint-dopri5", 5, "Dormand-Prince RK5(4), adaptive, order 5, 4th-order dense output for outputs and events"),
       explicit_backend<ControlledRungeKutta<odeint::runge_kutta_fehlberg78<State>>>(
           "odeint-rkf78", 8, "Runge-Kutta-Fehlberg RK7(8), adaptive, order 8, lands on every output time"),

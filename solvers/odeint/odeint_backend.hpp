@@ -21,8 +21,19 @@ template <class Adapter>
 struct CountsLinearSetups<Adapter, std::void_t<decltype(std::declval<const Adapter&>().linear_setups())>>
     : std::true_type {};
 
-/// Back end `Adapter`, constructed per run as Adapter(OdeintSystem&, const IntegratorOptions&) and
-/// driven by the shared step loop.
+/// One run of adapter `Adapter`, constructed as Adapter(OdeintSystem&, const IntegratorOptions&)
+/// and driven by the shared step loop.
+template <class Adapter>
+IntegratorResult run_adapter(const OdeProblem& problem, double t0, VectorConstRef x0, const IntegratorOptions& options) {
+  OdeintSystem sys(problem, options);
+  Adapter adapter(sys, options);
+  Driver<Adapter> driver(adapter, sys, options);
+  IntegratorResult result = driver.run(t0, x0);
+  if constexpr (CountsLinearSetups<Adapter>::value) result.stats.linear_setups = adapter.linear_setups();
+  return result;
+}
+
+/// Back end `Adapter` (run_adapter for every run).
 template <class Adapter>
 class OdeintIntegrator final : public detail::Backend {
  public:
@@ -31,12 +42,7 @@ class OdeintIntegrator final : public detail::Backend {
  private:
   IntegratorResult do_integrate(const OdeProblem& problem, double t0, VectorConstRef x0,
                                 const IntegratorOptions& options) const override {
-    OdeintSystem sys(problem, options);
-    Adapter adapter(sys, options);
-    Driver<Adapter> driver(adapter, sys, options);
-    IntegratorResult result = driver.run(t0, x0);
-    if constexpr (CountsLinearSetups<Adapter>::value) result.stats.linear_setups = adapter.linear_setups();
-    return result;
+    return run_adapter<Adapter>(problem, t0, x0, options);
   }
 };
 

@@ -59,17 +59,30 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
 namespace aero::solvers::odeint_detail {
 
+/// Whether State is a fixed-size std::array (its size is then the problem's, checked by the back end).
+template <class State>
+struct IsFixedState : std::false_type {};
+template <std::size_t N>
+struct IsFixedState<std::array<double, N>> : std::true_type {};
+
 template <class State>
 State make_state(Eigen::Index n) {
-  return State(static_cast<std::size_t>(n));
+  if constexpr (IsFixedState<State>::value) {
+    static_cast<void>(n);
+    return State{};
+  } else {
+    return State(static_cast<std::size_t>(n));
+  }
 }
 
 template <class State>

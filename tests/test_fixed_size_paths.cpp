@@ -1,0 +1,104 @@
+// The fixed-size paths of the back ends (issue 11) against the exact solution and against their
+// general-size twins: CVODE's compiled dense LU (solvers/cvode/compiled_dense_solver.hpp, sizes
+// 1…12) and dopri5 on std::array states (sizes 8 and 11, explicit_steppers.cpp).
+//
+// The problem: m identical damped rotations x' = A x, A = [[−σ, ω], [−ω, −σ]] per 2×2 block
+// (σ = 0.5 /s, ω = 10 rad/s), x(0) = (1, 0) per block, exactly
+//   x₁(t) = e^(−σt) cos ωt,  x₂(t) = −e^(−σt) sin ωt.
+// With identical blocks the error norms of CVODE (WRMS) and odeint (max) are those of one block,
+// so runs with different block counts take the same steps.
+#include "aero/solvers/registry.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+using namespace aero;
+
+namespace {
+
+constexpr double kSigma = 0.5;
+constexpr double kOmega = 10.0;
+
+OdeProblem rotations(int blocks) {
+  OdeProblem p;
+  p.n_states = 2 * blocks;
+  p.rhs = [](double, VectorConstRef x, VectorRef xdot) {
+    for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) {
+      xdot[i] = -kSigma * x[i] + kOmega * x[i + 1];
+      xdot[i + 1] = -kOmega * x[i] - kSigma * x[i + 1];
+    }
+  };
+  p.jacobian = [](double, VectorConstRef x, MatrixRef J) {
+    for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) {
+      J(i, i) = -kSigma;
+      J(i, i + 1) = kOmega;
+      J(i + 1, i) = -kOmega;
+      J(i + 1, i + 1) = -kSigma;
+    }
+  };
+  return p;
+}
+
+Vector start(int blocks) {
+  Vector x = Vector::Zero(2 * blocks);
+  for (int b = 0; b < blocks; ++b) x[2 * b] = 1.0;
+  return x;
+}
+
+IntegratorResult run(const char* solver, int blocks) {
+  IntegratorOptions options;
+  options.rtol = 1e-9;
+  options.atol = 1e-12;
+  for (int k = 0; k <= 20; ++k) options.output_times.push_back(0.1 * k);
+  return solvers::make_integrator(solver)->integrate(rotations(blocks), 0.0, start(blocks), options);
+}
+
+/// Largest deviation of any block from the exact solution, over the outputs.
+double worst_error(const IntegratorResult& r) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < r.t.size(); ++k) {
+    const double decay = std::exp(-kSigma * r.t[k]);
+    for (Eigen::Index i = 0; i + 1 < r.x[k].size(); i += 2) {
+      worst = std::max(worst, std::abs(r.x[k][i] - decay * std::cos(kOmega * r.t[k])));
+      worst = std::max(worst, std::abs(r.x[k][i + 1] + decay * std::sin(kOmega * r.t[k])));
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("CVODE's compiled dense LU and SUNLinSol_Dense both give the exact rotation", "[fixed-size][cvode]") {
+  // 4 blocks: 8 states, the compiled solver; 7 blocks: 14 states, beyond it, SUNDIALS' dense LU.
+  const IntegratorResult compiled = run("cvode-bdf", 4);
+  const IntegratorResult general = run("cvode-bdf", 7);
+  REQUIRE(compiled.ok());
+  REQUIRE(general.ok());
+  // rtol 1e-9 on an amplitude ≤ 1 over 20 oscillation periods: global error ≲ 1e-6.
+  CHECK(worst_error(compiled) < 2e-6);
+  CHECK(worst_error(general) < 2e-6);
+  // Same steps (identical blocks); the two LU implementations round differently, so the
+  // Newton iterates agree to far below the error test, and so do the step counts.
+  CHECK(compiled.stats.steps == general.stats.steps);
+  double diff = 0.0;
+  for (std::size_t k = 0; k < compiled.x.size(); ++k) {
+    diff = std::max(diff, (compiled.x[k] - general.x[k].head(8)).cwiseAbs().maxCoeff());
+  }
+  CHECK(diff < 1e-9);
+}
+
+TEST_CASE("dopri5 on a fixed-size state is dopri5 on a vector, bit for bit", "[fixed-size][odeint]") {
+  // 4 blocks: 8 states, std::array; 3 blocks: 6 states, std::vector.
+  const IntegratorResult fixed = run("odeint-dopri5", 4);
+  const IntegratorResult dynamic = run("odeint-dopri5", 3);
+  REQUIRE(fixed.ok());
+  REQUIRE(dynamic.ok());
+  CHECK(worst_error(fixed) < 2e-6);
+  CHECK(fixed.stats.steps == dynamic.stats.steps);
+  for (std::size_t k = 0; k < fixed.x.size(); ++k) {
+    INFO("t = " << fixed.t[k]);
+    CHECK((fixed.x[k].head(6).array() == dynamic.x[k].array()).all());
+  }
+}
