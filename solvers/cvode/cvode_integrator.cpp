@@ -3,7 +3,9 @@
 //
 // Each step solves the implicit system G(x_n) = x_n − γ f(t_n, x_n) − a_n = 0 by Newton's method
 // (CVODE's default SUNNonlinSol_Newton), whose linear systems (I − γ J) δ = −G are solved by dense
-// LU (SUNLinSol_Dense). J = ∂f/∂x is the problem's analytic Jacobian when it has one, CVODE's
+// LU with partial pivoting: Eigen's at compile-time size for up to 12 states
+// (compiled_dense_solver.hpp), SUNLinSol_Dense beyond. The vector arithmetic runs on compiled
+// serial kernels (serial_kernels.hpp). J = ∂f/∂x is the problem's analytic Jacobian when it has one, CVODE's
 // difference-quotient approximation otherwise. CVODE is told to stop exactly at the last output
 // time (CVodeSetStopTime), so f is never evaluated past the end of the requested interval.
 //
