@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 using namespace aero;
 
@@ -68,20 +69,26 @@ double worst_error(const IntegratorResult& r) {
   return worst;
 }
 
+/// Runs `solver` on `fixed` and on `general` blocks; both must succeed, lie within the global error
+/// rtol 1e-9 allows on an amplitude ≤ 1 over 20 oscillation periods (≲ 1e-6), and take the same
+/// steps (identical blocks).
+std::pair<IntegratorResult, IntegratorResult> both(const char* solver, int fixed, int general) {
+  std::pair<IntegratorResult, IntegratorResult> r{run(solver, fixed), run(solver, general)};
+  REQUIRE(r.first.ok());
+  REQUIRE(r.second.ok());
+  CHECK(worst_error(r.first) < 2e-6);
+  CHECK(worst_error(r.second) < 2e-6);
+  CHECK(r.first.stats.steps == r.second.stats.steps);
+  return r;
+}
+
 }  // namespace
 
 TEST_CASE("CVODE's compiled dense LU and SUNLinSol_Dense both give the exact rotation", "[fixed-size][cvode]") {
   // 4 blocks: 8 states, the compiled solver; 7 blocks: 14 states, beyond it, SUNDIALS' dense LU.
-  const IntegratorResult compiled = run("cvode-bdf", 4);
-  const IntegratorResult general = run("cvode-bdf", 7);
-  REQUIRE(compiled.ok());
-  REQUIRE(general.ok());
-  // rtol 1e-9 on an amplitude ≤ 1 over 20 oscillation periods: global error ≲ 1e-6.
-  CHECK(worst_error(compiled) < 2e-6);
-  CHECK(worst_error(general) < 2e-6);
-  // Same steps (identical blocks); the two LU implementations round differently, so the
-  // Newton iterates agree to far below the error test, and so do the step counts.
-  CHECK(compiled.stats.steps == general.stats.steps);
+  const auto [compiled, general] = both("cvode-bdf", 4, 7);
+  // The two LU implementations round differently: the Newton iterates agree to far below the
+  // error test.
   double diff = 0.0;
   for (std::size_t k = 0; k < compiled.x.size(); ++k) {
     diff = std::max(diff, (compiled.x[k] - general.x[k].head(8)).cwiseAbs().maxCoeff());
@@ -91,12 +98,7 @@ TEST_CASE("CVODE's compiled dense LU and SUNLinSol_Dense both give the exact rot
 
 TEST_CASE("dopri5 on a fixed-size state is dopri5 on a vector, bit for bit", "[fixed-size][odeint]") {
   // 4 blocks: 8 states, std::array; 3 blocks: 6 states, std::vector.
-  const IntegratorResult fixed = run("odeint-dopri5", 4);
-  const IntegratorResult dynamic = run("odeint-dopri5", 3);
-  REQUIRE(fixed.ok());
-  REQUIRE(dynamic.ok());
-  CHECK(worst_error(fixed) < 2e-6);
-  CHECK(fixed.stats.steps == dynamic.stats.steps);
+  const auto [fixed, dynamic] = both("odeint-dopri5", 4, 3);
   for (std::size_t k = 0; k < fixed.x.size(); ++k) {
     INFO("t = " << fixed.t[k]);
     CHECK((fixed.x[k].head(6).array() == dynamic.x[k].array()).all());
