@@ -4,6 +4,7 @@
 // plant behind a forwarding wrapper (which does not, so make_closed_loop evaluates it generally).
 #include "aero/app/scenario.hpp"
 #include "aero/core/closed_loop.hpp"
+#include "aero/core/controllers.hpp"
 #include "aero/core/static_loop.hpp"
 #include "aero/models/vehicle_system.hpp"
 #include "aero/solvers/registry.hpp"
@@ -43,8 +44,9 @@ class Forwarding final : public Plant {
   std::unique_ptr<Plant> inner_;
 };
 
-/// The default scenario's nonlinear loop (as scenario.cpp builds it), kernel or general.
-ClosedLoop seed_loop(const Config& config, bool general) {
+/// The default scenario's nonlinear loop (as scenario.cpp builds it), kernel or general, with an
+/// optional 2-DOF reference path (B_r, D_r) or schedule.
+LoopSpec seed_spec(const Config& config, bool general) {
   const ScenarioSetup setup = make_setup(config);
   auto plant = std::make_unique<models::VehiclePlant>(config.plant, hard_stops(config.actuator));
   LoopSpec spec;
@@ -58,8 +60,9 @@ ClosedLoop seed_loop(const Config& config, bool general) {
   spec.prefilter = setup.prefilter;
   spec.feedback_gain = setup.feedback_gain;
   spec.reference = setup.demand_N;
-  return make_closed_loop(spec);
+  return spec;
 }
+ClosedLoop seed_loop(const Config& config, bool general) { return make_closed_loop(seed_spec(config, general)); }
 
 /// States around trim: flap, body and controller off rest by the given amounts.
 std::vector<Vector> probe_states(const ClosedLoop& loop) {
@@ -111,6 +114,41 @@ TEST_CASE("the kernel's right-hand side is the general loop's, bit for bit", "[s
       }
     }
   }
+}
+
+TEST_CASE("with a 2-DOF reference path the kernel is still the general loop, bit for bit", "[static-loop]") {
+  const Config config;
+  LoopSpec fast_spec = seed_spec(config, false);
+  LoopSpec general_spec = seed_spec(config, true);
+  for (LoopSpec* spec : {&fast_spec, &general_spec}) {
+    spec->controller_reference_input = Vector::LinSpaced(spec->controller.n_states(), 0.3, -0.2);
+    spec->controller_reference_feedthrough = 0.02;
+  }
+  const ClosedLoop fast = make_closed_loop(fast_spec);
+  const ClosedLoop general = make_closed_loop(general_spec);
+  REQUIRE(uses_static_loop(fast.problem));
+  Vector a(fast.problem.n_states), b(fast.problem.n_states);
+  for (const Vector& z : probe_states(fast)) {
+    fast.problem.rhs(0.5, z, a);
+    general.problem.rhs(0.5, z, b);
+    INFO("kernel  " << a.transpose() << "\ngeneral " << b.transpose());
+    CHECK((a.array() == b.array()).all());
+  }
+  // The reference path moves the derivatives (the test above would pass on a kernel ignoring it).
+  const ClosedLoop one_dof = seed_loop(config, false);
+  one_dof.problem.rhs(0.5, fast.z0, b);
+  fast.problem.rhs(0.5, fast.z0, a);
+  CHECK((a - b).cwiseAbs().maxCoeff() > 0.0);
+}
+
+TEST_CASE("a scheduled controller runs on the general loop", "[static-loop]") {
+  LoopSpec spec = seed_spec(Config{}, false);
+  ControllerSchedule schedule;
+  schedule.input = models::vehicle::kSpeed;
+  schedule.points = {30.0, 50.0};
+  schedule.controllers = {ControllerRealization{spec.controller, {}, 0.0}, ControllerRealization{spec.controller, {}, 0.0}};
+  spec.schedule = schedule;
+  CHECK_FALSE(uses_static_loop(make_closed_loop(spec).problem));
 }
 
 TEST_CASE("the kernel's Jacobian equals the general loop's and central differences", "[static-loop][jacobian]") {
