@@ -2,6 +2,7 @@
 // car (configs/high-fidelity.toml).
 #include "aero/app/config.hpp"
 #include "aero/app/design.hpp"
+#include "aero/app/reports.hpp"
 #include "aero/app/scenario.hpp"
 #include "aero/app/spec_study.hpp"
 #include "aero/core/closed_loop.hpp"
@@ -94,4 +95,56 @@ TEST_CASE("the designed scheduled LQI meets the specification where the seed dou
   const SpecOutcome seed = run_spec_point(base, point, spec);
   CHECK_FALSE(seed.pass());
   CHECK(seed.steady_error_pct < spec.steady_error_min_pct);
+}
+
+TEST_CASE("an input gain k(r) = 2 at every demand runs the loop as controller.gain doubled does", "[design]") {
+  // Second method: the gain table scales the controller's output exactly as K does.
+  const Config base = load_config(kHighFidelity, {"road.profile=flat", "vehicle.speed_profile=constant",
+                                                  "scenario.demand_step_N=5", "scenario.t_end_s=1.0"});
+  const ControllerDesign d = design_controller(base, DesignTuning{});
+  const Config designed = with_fragment(base, controller_toml({d}, "test"));
+  Config tabled = designed;
+  set_value(tabled, "controller.input_gain_demand_N", aero::NumberMatrix{{0.0, 10.0}});
+  set_value(tabled, "controller.input_gain", aero::NumberMatrix{{2.0, 2.0}});
+  Config doubled = designed;
+  doubled.controller.gain = 2.0;
+  const auto& y1 = run_scenario(tabled, PlantSelection::kNonlinear).runs.front().signal("traction");
+  const auto& y2 = run_scenario(doubled, PlantSelection::kNonlinear).runs.front().signal("traction");
+  REQUIRE(y1.size() == y2.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < y1.size(); ++i) worst = std::max(worst, std::abs(y1[i] - y2[i]));
+  CHECK(worst < 1e-6 * 5.0);
+}
+
+TEST_CASE("the input gain table: linear between its points, held beyond, and refused when malformed", "[design]") {
+  const aero::InputGainTable t{{0.0, 10.0, 20.0}, {1.0, 1.5, 3.0}};
+  CHECK(t.at(-1.0) == 1.0);
+  CHECK(t.at(5.0) == Approx(1.25));
+  CHECK(t.at(15.0) == Approx(2.25));
+  CHECK(t.at(25.0) == 3.0);
+  Config c = load_config(kHighFidelity, {});
+  set_value(c, "controller.input_gain_demand_N", aero::NumberMatrix{{0.0, 10.0}});
+  set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0}});
+  CHECK_THROWS_WITH(make_setup(c), Catch::Contains("must be one row each of equal length"));
+  set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0, -1.0}});
+  CHECK_THROWS_WITH(make_setup(c), Catch::Contains("controller.input_gain = -1 at a demand of 10 N: must be > 0"));
+}
+
+TEST_CASE("the design's input gain table undoes the DC gain's fall toward the lift maximum", "[design]") {
+  // Independent check of two entries: G0 at the table's trim angles from `linearize`'s transfer
+  // function (ss2tf of the same linearisation, DC gain of the polynomials).
+  const Config base = load_config(kHighFidelity, {});
+  const GainTable t = input_gain_table(base);
+  REQUIRE(t.gain.size() >= 5);
+  CHECK(t.demand_N.front() == 0.0);
+  CHECK(t.gain.front() == 1.0);
+  for (std::size_t i = 1; i < t.gain.size(); ++i) {
+    CHECK(t.demand_N[i] > t.demand_N[i - 1]);
+    CHECK(t.gain[i] > t.gain[i - 1]);  // the flat plate's lift slope falls all the way to 45°
+  }
+  Config at = base;
+  at.plant.base.trim_angle_rad = base.plant.base.trim_angle_rad + 0.06;  // the table's 4th point
+  const double g_trim = make_linearization_report(base).transfer_function.dc_gain();
+  const double g_at = make_linearization_report(at).transfer_function.dc_gain();
+  CHECK(t.gain[3] == Approx(g_trim / g_at).epsilon(1e-6));
 }

@@ -130,6 +130,12 @@ std::vector<Descriptor> controller_keys() {
                                "scheduled: the design speeds, increasing (ss_a, ss_b, ss_br stack one block per speed, "
                                "ss_c one row per speed)",
                                ss_source, AERO_FIELD(controller.state_space.schedule_speeds)),
+      matrix_parameter<Config>("controller.input_gain_demand_N", "N",
+                               "input-gain compensation: demands of the table (one row, increasing; [] = none)",
+                               ss_source, AERO_FIELD(controller.state_space.input_gain_demand)),
+      matrix_parameter<Config>("controller.input_gain", "-",
+                               "input-gain compensation: k at each demand, the controller's output times k(r)",
+                               ss_source, AERO_FIELD(controller.state_space.input_gain)),
   };
 }
 

@@ -124,7 +124,35 @@ Matrix part_br(const ControllerRealization& k) { return k.reference_input; }
 
 }  // namespace
 
-std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance) {
+GainTable input_gain_table(const Config& config) {
+  constexpr double kStep_rad = 0.02, kMaxGain = 3.0;
+  const double alpha0 = config.plant.base.trim_angle_rad;
+  const double traction0 = models::vehicle_trim(config.plant).traction_N;
+  const double g0 = std::abs(traction_plant(config).dc_gain()(0, 0));
+  const double high = config.actuator.hard_stops ? config.actuator.angle_max_rad : alpha0 + 1.0;
+  GainTable t;
+  for (int i = 0;; ++i) {
+    const double a = alpha0 + kStep_rad * i;
+    if (a > high) break;
+    Config at = config;
+    at.plant.base.trim_angle_rad = a;
+    double g = 0.0, traction = 0.0;
+    try {
+      g = traction_plant(at).dc_gain()(0, 0);
+      traction = models::vehicle_trim(at.plant).traction_N;
+    } catch (const std::exception&) {
+      break;  // no trim there (the motor cannot hold it): the table ends
+    }
+    const double demand = traction - traction0;
+    if (!(g > 0.0) || g0 / g > kMaxGain || (!t.demand_N.empty() && !(demand > t.demand_N.back()))) break;
+    t.demand_N.push_back(i == 0 ? 0.0 : demand);
+    t.gain.push_back(i == 0 ? 1.0 : g0 / g);
+  }
+  return t;
+}
+
+std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
+                            const GainTable& gain_table) {
   const ControllerRealization& k = designs.front().design.controller;
   const bool scheduled = designs.size() > 1;
   std::string speeds, gains;
@@ -157,6 +185,12 @@ std::string controller_toml(const std::vector<ControllerDesign>& designs, const 
   out += "ss_d = " + toml_text(k.feedback.D(0, 0)) + "\n";
   out += "ss_br = " + toml_text(k.reference_input.size() ? rows_of(stacked(designs, part_br)) : NumberMatrix{}) + "\n";
   out += "ss_dr = " + toml_text(k.reference_feedthrough) + "\n";
+  if (!gain_table.demand_N.empty()) {
+    out += "# Input-gain compensation scheduled on the demand r: the output times k(r) = G0(trim)/G0(the steady\n";
+    out += "# state delivering r), the plant's DC gain (1 at r = 0, so the margins above are unchanged).\n";
+    out += "input_gain_demand_N = " + toml_text(NumberMatrix{gain_table.demand_N}) + "\n";
+    out += "input_gain = " + toml_text(NumberMatrix{gain_table.gain}) + "\n";
+  }
   return out;
 }
 
@@ -197,6 +231,8 @@ void DesignCommand::add_to(CLI::App& app) {
                    "reference shaping: notch the demand at plant modes with damping below this (0 = none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd_->add_flag("--no-gain-compensation{false}", tuning_.gain_compensation,
+                 "no input-gain compensation of the plant's DC gain falling with the flap angle");
   cmd_->add_flag("--one-dof{false}", tuning_.two_degrees_of_freedom,
                  "one degree of freedom: the observer sees only the error (default: it is told the demand)");
   cmd_->add_option("--speeds", speeds_,
@@ -264,7 +300,8 @@ int DesignCommand::run() const {
   for (const auto& f : config_.files) provenance += " -c " + f;
   for (const auto& a : config_.assignments) provenance += " --set " + a;
   if (!speeds_.empty()) provenance += " --speeds " + fmt::format("{}", fmt::join(speeds_, ","));
-  const std::string fragment = controller_toml(designs, provenance);
+  const std::string fragment =
+      controller_toml(designs, provenance, tuning_.gain_compensation ? input_gain_table(config) : GainTable{});
   const Config designed = with_controller(config, fragment);
 
   nlohmann::json j;
@@ -276,7 +313,8 @@ int DesignCommand::run() const {
                  {"recovery", tuning_.recovery},
                  {"state_noise", tuning_.state_noise},
                  {"two_degrees_of_freedom", tuning_.two_degrees_of_freedom},
-                 {"notch_max_damping", tuning_.notch_max_damping}};
+                 {"notch_max_damping", tuning_.notch_max_damping},
+                 {"gain_compensation", tuning_.gain_compensation}};
   j["points"] = nlohmann::json::array();
   for (const ControllerDesign& d : designs) {
     Config at = designed;

@@ -139,6 +139,35 @@ ControllerSchedule make_schedule(const ControllerConfig& c) {
   return s;
 }
 
+/// controller.input_gain_demand_N / input_gain: the table on the demand, or none.
+std::optional<InputGainTable> make_input_gain(const ControllerConfig& c) {
+  const StateSpaceControllerConfig& m = c.state_space;
+  if (m.input_gain_demand.empty() && m.input_gain.empty()) return std::nullopt;
+  if (m.input_gain_demand.size() != 1 || m.input_gain.size() != 1 ||
+      m.input_gain_demand.front().size() != m.input_gain.front().size()) {
+    throw ConfigError(fmt::format("controller.input_gain_demand_N and controller.input_gain must be one row each of "
+                                  "equal length ({} and {} rows)",
+                                  m.input_gain_demand.size(), m.input_gain.size()));
+  }
+  InputGainTable t;
+  t.points = m.input_gain_demand.front();
+  t.gains = m.input_gain.front();
+  for (std::size_t i = 0; i < t.points.size(); ++i) {
+    if (i > 0 && !(t.points[i] > t.points[i - 1])) {
+      throw ConfigError(fmt::format("controller.input_gain_demand_N: the demands must increase ({} then {})",
+                                    t.points[i - 1], t.points[i]));
+    }
+    if (!(t.gains[i] > 0.0)) {
+      throw ConfigError(fmt::format("controller.input_gain = {} at a demand of {} N: must be > 0", t.gains[i], t.points[i]));
+    }
+  }
+  if (c.anti_windup == AntiWindup::kBackCalculation) {
+    throw ConfigError("controller.anti_windup = \"back-calculation\" cannot take an input gain "
+                      "(controller.input_gain): choose \"none\" or \"clamp\"");
+  }
+  return t;
+}
+
 TransferFunction make_controller(const ControllerConfig& c) {
   switch (c.type) {
     case ControllerType::kPid: return pid_controller(c.gain, c.pid);
@@ -231,6 +260,7 @@ ScenarioSetup make_setup(const Config& config) {
     s.demand_N = [](double) { return 0.0; };
     return s;
   }
+  s.input_gain = make_input_gain(config.controller);
   if (config.controller.type == ControllerType::kScheduled) {
     // The linear analysis sees the schedule at the nominal speed.
     s.schedule = make_schedule(config.controller);
@@ -300,6 +330,7 @@ ClosedLoop closed_loop_problem(const Config& config, const ScenarioSetup& setup,
   spec.control_input = models::vehicle::kTorqueCommand;
   spec.measured_output = models::vehicle::kTractionDelta;
   spec.output_trim = 0.0;  // ΔF_f is zero at trim for both plants
+  spec.input_gain = setup.input_gain;
   if (setup.schedule) {
     spec.schedule = setup.schedule;
     // The linear plant's speed input is the deviation from the trim speed.

@@ -36,6 +36,7 @@ struct LoopConstants {
   std::function<double(double)> reference;
   std::function<void(double, VectorRef)> exogenous;
   std::optional<ControllerSchedule> schedule;
+  std::optional<InputGainTable> input_gain;
 };
 
 /// The controller's matrices now: the constant ones, or the schedule's at the current variable.
@@ -62,6 +63,19 @@ void check_schedule(const LoopSpec& spec) {
             "every scheduled controller must be SISO with the same number of states");
     require(c.reference_input.size() == 0 || c.reference_input.size() == c.feedback.n_states(),
             "a scheduled controller's B_r must be empty or have one entry per state");
+  }
+}
+
+void check_input_gain(const LoopSpec& spec) {
+  if (!spec.input_gain) return;
+  const InputGainTable& g = *spec.input_gain;
+  require(!g.points.empty() && g.points.size() == g.gains.size(),
+          fmt::format("the input gain table has {} points and {} gains", g.points.size(), g.gains.size()));
+  require(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take an input gain");
+  for (std::size_t i = 0; i < g.points.size(); ++i) {
+    require(std::isfinite(g.points[i]) && (i == 0 || g.points[i] > g.points[i - 1]),
+            "the input gain table's points must be finite and strictly increasing");
+    require(std::isfinite(g.gains[i]) && g.gains[i] > 0.0, "the input gains must be finite and > 0");
   }
 }
 
@@ -165,6 +179,7 @@ LoopConstants make_constants(const LoopSpec& given) {
   }
   check_spec(spec);
   check_schedule(spec);
+  check_input_gain(spec);
   check_no_feedthrough(spec);
   LoopConstants k;
   k.Ac = spec.controller.A;
@@ -187,6 +202,7 @@ LoopConstants make_constants(const LoopSpec& given) {
   k.reference = spec.reference;
   k.exogenous = spec.exogenous;
   k.schedule = spec.schedule;
+  k.input_gain = spec.input_gain;
   set_limits(spec, k);
   k.bc_saturated = (1.0 - k.k_aw * k.Dc) * k.Bc.col(0);
   k.ac_saturated = k.Ac - k.k_aw * k.Bc.col(0) * k.Cc.row(0);
@@ -234,7 +250,11 @@ class ClosedLoopSystem final : public OdeSystem {
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
     const double e = k_.F * r - k_.H * measured;
-    const double v = controller_state_output(z) + c_.Dc * e + c_.Dr * r;
+    double v = controller_state_output(z) + c_.Dc * e + c_.Dr * r;
+    if (k_.input_gain) {
+      gain_ = k_.input_gain->at(r);
+      v *= gain_;
+    }
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -339,6 +359,7 @@ class ClosedLoopSystem final : public OdeSystem {
   bool clamped_low_{false};
   // Work buffers, sized once.
   ControllerMatrices c_;  ///< The controller now (scheduled: at the last evaluation's variable).
+  double gain_{1.0};  ///< Input gain k(r) at the last evaluation.
   Vector u_, y_;
   Matrix fx_, fu_, gx_, gu_;
   Vector fu_c_, fu_scaled_;
@@ -360,11 +381,12 @@ void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
   } else {
     fu_c_ = fu_.col(k_.ci);
   }
-  fu_scaled_ = c_.Dc * fu_c_;
+  // With an input gain v = k(r)·(C_c x_c + D_c e + D_r r): k depends on t only.
+  fu_scaled_ = (gain_ * c_.Dc) * fu_c_;
   J.topLeftCorner(n, n) = fx_;
   J.topLeftCorner(n, n).noalias() += fu_scaled_ * de_dx_;
   if (nc == 0) return;
-  J.topRightCorner(n, nc).noalias() = fu_c_ * c_.Cc.row(0);
+  J.topRightCorner(n, nc).noalias() = (gain_ * fu_c_) * c_.Cc.row(0);
   if (clamped()) {
     J.bottomRows(nc).setZero();
   } else if (k_.anti_windup == AntiWindup::kBackCalculation && s.saturated) {
@@ -445,7 +467,7 @@ void ClosedLoopSystem::initialize(double t0, VectorConstRef z0) {
 
 std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() const {
   // An LTI loop in r alone: a linear plant, no exogenous inputs, no limits.
-  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule) return nullptr;
+  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule || k_.input_gain) return nullptr;
   ClosedLoopSystem probe(*this);
   const int n = k_.n;
   const int nc = k_.nc;
@@ -500,10 +522,20 @@ ClosedLoop make_closed_loop(const LoopSpec& spec) {
   loop.z0 = Vector::Zero(constants.n + constants.nc);
   loop.z0.head(constants.n) = spec.x_trim;
   auto system = std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(), spec.limit_events);
-  // A loop without limits, exogenous inputs and schedule may have a fixed-size kernel from its plant.
-  if (!spec.input_limits && !spec.exogenous && !spec.schedule) system->use_kernel(spec.plant->static_loop(spec));
+  // A loop without limits, exogenous inputs, schedule and input gain may have a fixed-size kernel from its plant.
+  if (!spec.input_limits && !spec.exogenous && !spec.schedule && !spec.input_gain) {
+    system->use_kernel(spec.plant->static_loop(spec));
+  }
   loop.problem = make_problem(std::move(system));
   return loop;
+}
+
+double InputGainTable::at(double r) const {
+  if (points.size() == 1 || r <= points.front()) return gains.front();
+  if (r >= points.back()) return gains.back();
+  const auto hi = static_cast<std::size_t>(std::upper_bound(points.begin(), points.end(), r) - points.begin());
+  const double w = (r - points[hi - 1]) / (points[hi] - points[hi - 1]);
+  return (1.0 - w) * gains[hi - 1] + w * gains[hi];
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {

@@ -37,6 +37,10 @@ struct StateSpaceControllerConfig {
   /// hold the k points' matrices stacked (point i's A is rows (i−1)·n+1 … i·n) and c one row per
   /// point; d and dr are shared.
   NumberMatrix schedule_speeds;
+  /// Input-gain compensation (core InputGainTable, scheduled on the demand): the controller's
+  /// output is multiplied by k(r), piecewise linear through these points (one row each); empty = none.
+  NumberMatrix input_gain_demand;  ///< Demand points r [N], increasing.
+  NumberMatrix input_gain;         ///< k at each point [-], > 0.
 };
 
 struct ControllerConfig {

@@ -38,7 +38,20 @@ struct DesignTuning {
   /// (mode_notch_filter; the body mode, ζ 0.02 at 13.2 rad/s on the high-fidelity car); 0 = none
   /// (default: the notch's lag cost more rise time than its ringing cost settling in that search).
   double notch_max_damping{0.0};
+  /// Input-gain compensation on the flap angle (input_gain_table); false = none.
+  bool gain_compensation{true};
 };
+
+/// The input-gain table that undoes the fall of the plant's DC gain toward the lift maximum,
+/// scheduled on the demand: for trim angles α from α₀ up in 0.02 rad steps (until the flap cannot
+/// be trimmed, or G0 has fallen below G0(α₀)/3), the demand r(α) = traction(α) − traction(α₀) of
+/// that steady state (vehicle_trim at the configured speed) and k = G0(α₀)/G0(α), G0 the DC gain
+/// of the plant linearised there. k(0) = 1.
+struct GainTable {
+  std::vector<double> demand_N;
+  std::vector<double> gain;
+};
+[[nodiscard]] GainTable input_gain_table(const Config& config);
 
 /// The design at the configured operating point: the plant's SISO linearisation, the weights
 /// and the controller.
@@ -68,7 +81,8 @@ struct ControllerDesign {
 /// The [controller] fragment for `design`, with a header naming how it was made: type
 /// "state-space" for one design, "scheduled" on the designs' speeds for several (which must share
 /// their state coordinates).
-[[nodiscard]] std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance);
+[[nodiscard]] std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
+                                          const GainTable& gains = {});
 
 /// The `design` subcommand.
 class DesignCommand {

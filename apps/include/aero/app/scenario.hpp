@@ -62,6 +62,9 @@ struct ScenarioSetup {
   /// controller.type = "scheduled": the schedule the loop interpolates on the measured speed
   /// (`realization` and `controller` are then the schedule at the nominal speed).
   std::optional<ControllerSchedule> schedule;
+  /// controller.input_gain: the controller's output times k(r) (the linear analysis at the trim,
+  /// r = 0, where the design makes k = 1, does not see it).
+  std::optional<InputGainTable> input_gain;
   double prefilter{1.0};                       ///< F, after resolving "auto".
   double feedback_gain{1.0};                   ///< H.
   std::function<double(double t)> demand_N;    ///< r(t) (closed loop) — zero in open loop.

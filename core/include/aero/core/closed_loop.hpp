@@ -61,6 +61,18 @@ struct ControllerSchedule {
   std::vector<ControllerRealization> controllers;  ///< One per point, all of one size.
 };
 
+/// Input-gain compensation scheduled on the demand: the controller's output is multiplied by
+/// k(r) > 0, piecewise linear in the reference r and held beyond the table's ends — the inverse of
+/// the plant's DC gain at the operating point the demand asks for (G0 falls as the flap moves
+/// toward its lift maximum), so the loop keeps the linear design's gain at every demand. k(0) = 1
+/// keeps the linearised loop at the trim, and every margin, unchanged. (Scheduled on r, not on the
+/// measured flap angle: k(α)·v would add a torque k'(α)·v·δα, a negative stiffness on the flap.)
+struct InputGainTable {
+  std::vector<double> points;   ///< Strictly increasing values of r (units of the reference).
+  std::vector<double> gains;    ///< k at each point, > 0.
+  [[nodiscard]] double at(double r) const;
+};
+
 /// The scheduled controller at one value of its variable (as the loop interpolates it).
 [[nodiscard]] ControllerRealization controller_at(const ControllerSchedule& schedule, double value);
 
@@ -83,6 +95,8 @@ struct LoopSpec {
   /// Optional: a scheduled controller instead of `controller` (and its 2-DOF terms), which are
   /// then ignored. Not with back-calculation anti-windup (k_aw = 1/D_c would vary).
   std::optional<ControllerSchedule> schedule;
+  /// Optional input-gain compensation of the controller's output, scheduled on r.
+  std::optional<InputGainTable> input_gain;
   double prefilter{1.0};           ///< F.
   double feedback_gain{1.0};       ///< H.
   std::function<double(double t)> reference;  ///< r(t).
