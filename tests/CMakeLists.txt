@@ -24,7 +24,7 @@ aero_add_test_exe(test_core test_range_monitor.cpp test_lti.cpp test_linearize_t
   test_discretize.cpp)
 target_link_libraries(test_core PRIVATE aero::core)
 
-aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp)
+aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp test_fixed_size_paths.cpp)
 target_link_libraries(test_solvers PRIVATE aero::solvers aero_test_support Boost::headers)
 target_compile_definitions(test_solvers PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -37,6 +37,10 @@ aero_add_test_exe(test_app test_config.cpp test_parameter_docs.cpp test_open_loo
 find_package(Threads REQUIRED)
 target_link_libraries(test_app PRIVATE aero::app Boost::headers Threads::Threads)
 target_compile_definitions(test_app PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+aero_add_test_exe(test_static_loop test_static_loop.cpp)
+target_link_libraries(test_static_loop PRIVATE aero::app)
+target_compile_definitions(test_static_loop PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Its own executable: it replaces the global operator new to count allocations.
 aero_add_test_exe(test_allocations test_allocations.cpp)

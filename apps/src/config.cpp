@@ -141,6 +141,12 @@ std::vector<Descriptor> controller_keys() {
                                "tustin prewarp frequency (the discrete response equals the continuous one there); "
                                "0 = none",
                                "MATLAB's c2d default: no prewarp", AERO_FIELD(controller.prewarp_rad_per_s)),
+      matrix_parameter<Config>("controller.input_gain_demand_N", "N",
+                               "input-gain compensation: demands of the table (one row, increasing; [] = none)",
+                               ss_source, AERO_FIELD(controller.state_space.input_gain_demand)),
+      matrix_parameter<Config>("controller.input_gain", "-",
+                               "input-gain compensation: k at each demand, the controller's output times k(r)",
+                               ss_source, AERO_FIELD(controller.state_space.input_gain)),
   };
 }
 

@@ -1,5 +1,6 @@
 #include "aero/core/closed_loop.hpp"
 
+#include "aero/core/static_loop.hpp"
 #include "aero/core/trim.hpp"
 
 #include <fmt/format.h>
@@ -41,6 +42,7 @@ struct LoopConstants {
   double prewarp_rad_per_s{0.0};
   DiscreteStateSpace discrete;
   [[nodiscard]] bool sampled() const { return sample_time_s > 0.0; }
+  std::optional<InputGainTable> input_gain;
 };
 
 /// The controller's matrices now: the constant ones, or the schedule's at the current variable.
@@ -80,6 +82,19 @@ StateSpace two_input(const ControllerMatrices& c) {
   sys.D.resize(1, 2);
   sys.D << c.Dc, c.Dr;
   return sys;
+}
+
+void check_input_gain(const LoopSpec& spec) {
+  if (!spec.input_gain) return;
+  const InputGainTable& g = *spec.input_gain;
+  require(!g.points.empty() && g.points.size() == g.gains.size(),
+          fmt::format("the input gain table has {} points and {} gains", g.points.size(), g.gains.size()));
+  require(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take an input gain");
+  for (std::size_t i = 0; i < g.points.size(); ++i) {
+    require(std::isfinite(g.points[i]) && (i == 0 || g.points[i] > g.points[i - 1]),
+            "the input gain table's points must be finite and strictly increasing");
+    require(std::isfinite(g.gains[i]) && g.gains[i] > 0.0, "the input gains must be finite and > 0");
+  }
 }
 
 ControllerMatrices matrices_of(const ControllerRealization& c) {
@@ -202,6 +217,7 @@ LoopConstants make_constants(const LoopSpec& given) {
   }
   check_spec(spec);
   check_schedule(spec);
+  check_input_gain(spec);
   check_no_feedthrough(spec);
   LoopConstants k;
   k.Ac = spec.controller.A;
@@ -224,6 +240,7 @@ LoopConstants make_constants(const LoopSpec& given) {
   k.reference = spec.reference;
   k.exogenous = spec.exogenous;
   k.schedule = spec.schedule;
+  k.input_gain = spec.input_gain;
   set_limits(spec, k);
   set_sampling(spec, k);
   k.bc_saturated = (1.0 - k.k_aw * k.Dc) * k.Bc.col(0);
@@ -279,8 +296,12 @@ class ClosedLoopSystem final : public OdeSystem {
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
     const double e = k_.F * r - k_.H * measured;
-    // Sampled: the output held since the last sample instant.
-    const double v = k_.sampled() ? z[k_.n + k_.nc] : controller_state_output(z) + c_.Dc * e + c_.Dr * r;
+    // Sampled: the output held since the last sample instant (the input gain applied there).
+    double v = k_.sampled() ? z[k_.n + k_.nc] : controller_state_output(z) + c_.Dc * e + c_.Dr * r;
+    if (k_.input_gain && !k_.sampled()) {
+      gain_ = k_.input_gain->at(r);
+      v *= gain_;
+    }
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -292,7 +313,14 @@ class ClosedLoopSystem final : public OdeSystem {
     return LoopSignals{r, e, v, applied, measured, saturated};
   }
 
+  /// Hands rhs and Jacobian to a fixed-size kernel of the same loop (static_loop.hpp).
+  void use_kernel(std::unique_ptr<LoopKernel> kernel) { kernel_ = LoopKernelHandle(std::move(kernel)); }
+  [[nodiscard]] bool has_kernel() const { return static_cast<bool>(kernel_); }
+  [[nodiscard]] RhsFunction direct_rhs() override { return kernel_ ? kernel_->bound_rhs() : nullptr; }
+  [[nodiscard]] JacobianFunction direct_jacobian() override { return kernel_ ? kernel_->bound_jacobian() : nullptr; }
+
   void rhs(double t, VectorConstRef z, VectorRef zdot) override {
+    if (kernel_) return kernel_->rhs(t, z.data(), zdot.data());
     const LoopSignals s = loop_signals(t, z);
     plant_->f(z.head(k_.n), u_, zdot.head(k_.n));
     if (k_.sampled()) {
@@ -375,6 +403,7 @@ class ClosedLoopSystem final : public OdeSystem {
 
   LoopConstants k_;
   PlantHandle plant_;  ///< Cloned with the loop.
+  LoopKernelHandle kernel_;  ///< Cloned with the loop; empty: the general evaluation below.
   bool limit_events_{false};
   int nz_{0};  ///< The loop's states after the plant's: n_c, and the held output when sampled.
   // Conditional-integration mode, switched only by events (so the right-hand side is smooth
@@ -386,6 +415,7 @@ class ClosedLoopSystem final : public OdeSystem {
   ControllerMatrices c_;  ///< The controller now (scheduled: at the last evaluation's variable).
   DiscreteStateSpace d_;  ///< Sampled: the discrete controller (scheduled: at the last sample's variable).
   Vector w_, xc_next_;    ///< Sampled: [e; r] at the sample, and Φ x_c + Γ w.
+  double gain_{1.0};  ///< Input gain k(r) at the last evaluation.
   Vector u_, y_;
   Matrix fx_, fu_, gx_, gu_;
   Vector fu_c_, fu_scaled_;
@@ -394,6 +424,7 @@ class ClosedLoopSystem final : public OdeSystem {
 };
 
 void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
+  if (kernel_) return kernel_->jacobian(t, z.data(), J);
   const LoopSignals s = loop_signals(t, z);  // also sets u_ to the input the plant sees
   const int n = k_.n;
   const int nc = k_.nc;
@@ -406,7 +437,8 @@ void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
   } else {
     fu_c_ = fu_.col(k_.ci);
   }
-  fu_scaled_ = c_.Dc * fu_c_;
+  // With an input gain v = k(r)·(C_c x_c + D_c e + D_r r): k depends on t only.
+  fu_scaled_ = (gain_ * c_.Dc) * fu_c_;
   J.topLeftCorner(n, n) = fx_;
   if (k_.sampled()) {
     J.col(n + nc).head(n) = fu_c_;  // only the held output drives the plant between samples
@@ -414,7 +446,7 @@ void ClosedLoopSystem::jacobian(double t, VectorConstRef z, MatrixRef J) {
   }
   J.topLeftCorner(n, n).noalias() += fu_scaled_ * de_dx_;
   if (nc == 0) return;
-  J.topRightCorner(n, nc).noalias() = fu_c_ * c_.Cc.row(0);
+  J.topRightCorner(n, nc).noalias() = (gain_ * fu_c_) * c_.Cc.row(0);
   if (clamped()) {
     J.bottomRows(nc).setZero();
   } else if (k_.anti_windup == AntiWindup::kBackCalculation && s.saturated) {
@@ -495,7 +527,7 @@ void ClosedLoopSystem::initialize(double t0, VectorConstRef z0) {
 
 std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() const {
   // An LTI loop in r alone: a linear plant, no exogenous inputs, no limits.
-  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule) return nullptr;
+  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule || k_.input_gain) return nullptr;
   ClosedLoopSystem probe(*this);
   const int n = k_.n;
   const int nc = k_.nc;
@@ -533,7 +565,7 @@ void ClosedLoopSystem::sample_update(double t, VectorRef z) {
     xc_next_.noalias() += d_.Gamma * w_;
     z.segment(k_.n, nc) = xc_next_;
   }
-  z[k_.n + nc] = v;
+  z[k_.n + nc] = k_.input_gain ? k_.input_gain->at(s.reference) * v : v;
 }
 
 std::vector<SignalInfo> ClosedLoopSystem::signals() const {
@@ -573,14 +605,27 @@ ClosedLoop make_closed_loop(const LoopSpec& spec) {
   loop.n_controller = constants.nc + (constants.sampled() ? 1 : 0);
   loop.z0 = Vector::Zero(constants.n + loop.n_controller);
   loop.z0.head(constants.n) = spec.x_trim;
-  loop.problem = make_problem(std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(),
-                                                                 spec.limit_events));
+  auto system = std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(), spec.limit_events);
+  // A loop without limits, exogenous inputs, schedule and input gain may have a fixed-size kernel from its plant.
+  // A sampled loop keeps the general evaluation (its held output and sample updates).
+  if (!spec.input_limits && !spec.exogenous && !spec.schedule && !spec.input_gain && !(spec.sample_time_s > 0.0)) {
+    system->use_kernel(spec.plant->static_loop(spec));
+  }
+  loop.problem = make_problem(std::move(system));
   return loop;
 }
 
 StateSpace two_input_controller(const ControllerRealization& controller) {
   controller.feedback.check_dimensions();
   return two_input(matrices_of(controller));
+}
+
+double InputGainTable::at(double r) const {
+  if (points.size() == 1 || r <= points.front()) return gains.front();
+  if (r >= points.back()) return gains.back();
+  const auto hi = static_cast<std::size_t>(std::upper_bound(points.begin(), points.end(), r) - points.begin());
+  const double w = (r - points[hi - 1]) / (points[hi] - points[hi - 1]);
+  return (1.0 - w) * gains[hi - 1] + w * gains[hi];
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {
@@ -596,6 +641,11 @@ ControllerRealization controller_at(const ControllerSchedule& schedule, double v
   if (schedule.controllers.front().reference_input.size() > 0) out.reference_input = m.Br;
   out.reference_feedthrough = m.Dr;
   return out;
+}
+
+bool uses_static_loop(const OdeProblem& problem) {
+  const auto* loop = dynamic_cast<const ClosedLoopSystem*>(problem.system());
+  return loop != nullptr && loop->has_kernel();
 }
 
 TransferFunction closed_loop_transfer_function(const TransferFunction& controller, const TransferFunction& plant,
