@@ -166,7 +166,8 @@ TEST_CASE("enum keys: the choices, the parser and the printer share one table", 
       {"road.profile", names_of(models::kRoadProfileNames)},
       {"vehicle.speed_profile", names_of(models::kSpeedProfileNames)},
       {"controller.type", names_of(kControllerTypeNames)},
-      {"controller.anti_windup", names_of(kAntiWindupNames)}};
+      {"controller.anti_windup", names_of(kAntiWindupNames)},
+      {"controller.discretization", names_of(kDiscretizationNames)}};
   for (const auto& d : config_descriptors()) {
     if (d.kind != ParameterKind::kChoice || d.key == "solver.name") continue;
     INFO(d.key);
