@@ -1,5 +1,6 @@
 // Sampled-data controllers (issue 15, item 3): the loop with its controller as discrete-time code,
 // the plant integrated exactly between the sample instants by every back end.
+#include "aero/app/analyze.hpp"
 #include "aero/app/scenario.hpp"
 #include "aero/core/closed_loop.hpp"
 #include "aero/core/discretize.hpp"
@@ -356,4 +357,20 @@ TEST_CASE("the seed sampled at 1 kHz by ZOH grows at the rate its discrete eigen
   CHECK(growth > 1.0);
   // Peaks read off a 1 ms grid of a 126 ms period: each amplitude low by at most 1 − cos(π·1/126) = 3e-4.
   CHECK_THAT(growth, WithinRel(std::exp(sigma * 190.0), 1e-3));
+}
+
+TEST_CASE("analyze reports the sampled loop's stability, the same from transfer-function realisations", "[sampled]") {
+  // analyze realises G(s) and C(s) from their transfer functions; the tests above use the
+  // linearisation's state space: the eigenvalues do not depend on the realisation.
+  for (const double t : {1e-3, 2e-4}) {
+    Config config;
+    config.controller.sample_time_s = t;
+    const LoopAnalysis a = analyze_loop(config);
+    REQUIRE(a.sampled.has_value());
+    const double sigma = std::log(seed_sampled_radius(t)) / t;
+    CHECK_THAT(a.sampled->growth_rate_per_s, WithinRel(sigma, 1e-3));
+    CHECK((a.sampled->spectral_radius < 1.0) == (t < 1e-3));
+    CHECK(analysis_json(a)["sampled"]["stable"].get<bool>() == (t < 1e-3));
+  }
+  CHECK_FALSE(analyze_loop(Config{}).sampled.has_value());
 }

@@ -47,6 +47,26 @@ std::string gain_place_text(const LoopAnalysis& a) {
                      "unstable\n", k, i->low, i->high, up, down);
 }
 
+/// ρ and σ of the loop with C sampled as configured (realisations of G and C: the eigenvalues do
+/// not depend on which).
+SampledLoopStability sampled_stability(const ConfiguredLoop& c, const ControllerConfig& controller) {
+  SampledLoopStability s;
+  s.sample_time_s = controller.sample_time_s;
+  s.discretization = controller.discretization;
+  const DiscreteStateSpace cd =
+      c2d(to_state_space(c.controller), s.sample_time_s, s.discretization, controller.prewarp_rad_per_s);
+  s.spectral_radius = largest_eigenvalue_modulus(sampled_loop_matrix(to_state_space(c.plant), cd, c.feedback_gain));
+  s.growth_rate_per_s = std::log(s.spectral_radius) / s.sample_time_s;
+  return s;
+}
+
+std::string sampled_text(const SampledLoopStability& s) {
+  return fmt::format("Sampled loop (controller as discrete-time code, {} at T = {:.6g} s, {:.6g} Hz; margins above are the "
+                     "continuous loop's): spectral radius {:.12f}, slowest mode sigma = ln(rho)/T = {:.4g} 1/s: {}\n",
+                     to_string(s.discretization), s.sample_time_s, 1.0 / s.sample_time_s, s.spectral_radius,
+                     s.growth_rate_per_s, s.spectral_radius < 1.0 ? "stable" : "UNSTABLE");
+}
+
 }  // namespace
 
 ConfiguredLoop configured_loop(const Config& config) {
@@ -80,6 +100,7 @@ LoopAnalysis analyze_loop(const Config& config) {
   a.crossings = imaginary_axis_crossings(a.loop.loop_per_gain);
   a.stable_intervals = stable_gain_intervals(a.loop.loop_per_gain, 0.0);
   a.step = stepinfo(a.loop.closed_loop);
+  if (config.controller.sample_time_s > 0.0) a.sampled = sampled_stability(a.loop, config.controller);
   return a;
 }
 
@@ -103,6 +124,7 @@ std::string analysis_text(const LoopAnalysis& a) {
   out += fmt::format("Stable intervals of controller.gain in (0, inf): {}\n", intervals_text(a.stable_intervals));
   out += gain_place_text(a);
   out += "Step response of T (linear loop, MATLAB stepinfo):\n" + format_stepinfo(a.step, true);
+  if (a.sampled) out += sampled_text(*a.sampled);
   return out;
 }
 
@@ -126,6 +148,13 @@ nlohmann::json analysis_json(const LoopAnalysis& a) {
   const GainInterval* i = interval_of(a.stable_intervals, c.gain);
   j["configured_gain_interval"] = i ? intervals_json({*i})[0] : nlohmann::json(nullptr);
   j["stepinfo"] = stepinfo_json(a.step);
+  if (a.sampled) {
+    j["sampled"] = {{"sample_time_s", a.sampled->sample_time_s},
+                    {"discretization", to_string(a.sampled->discretization)},
+                    {"spectral_radius", a.sampled->spectral_radius},
+                    {"growth_rate_per_s", json_number(a.sampled->growth_rate_per_s)},
+                    {"stable", a.sampled->spectral_radius < 1.0}};
+  }
   return j;
 }
 

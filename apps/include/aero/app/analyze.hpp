@@ -6,6 +6,7 @@
 
 #include "aero/app/config.hpp"
 #include "aero/app/config_options.hpp"
+#include "aero/core/discretize.hpp"
 #include "aero/core/frequency_response.hpp"
 #include "aero/core/root_locus.hpp"
 #include "aero/core/step_metrics.hpp"
@@ -13,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,8 +37,18 @@ struct ConfiguredLoop {
 [[nodiscard]] ConfiguredLoop configured_loop(const Config& config);
 
 /// Everything `analyze` reports.
+/// The loop with the controller sampled (controller.sample_time_s > 0): the eigenvalues of the
+/// discrete loop at the sample instants (sampled_loop_matrix: G by ZOH, C by c2d).
+struct SampledLoopStability {
+  double sample_time_s{0.0};                           ///< T [s].
+  Discretization discretization{Discretization::kZoh};
+  double spectral_radius{0.0};                         ///< ρ, the largest |eigenvalue|; < 1: stable.
+  double growth_rate_per_s{0.0};                       ///< σ = ln ρ / T of the slowest mode [1/s].
+};
+
 struct LoopAnalysis {
   ConfiguredLoop loop;
+  std::optional<SampledLoopStability> sampled;  ///< With controller.sample_time_s > 0.
   AllMargins margins;
   NyquistCount nyquist;
   std::vector<AxisCrossing> crossings;        ///< Of 1 + K·(L/K) over K = controller.gain.
