@@ -243,3 +243,23 @@ aero_cli_case(lti_bode_half_grid ARGS lti bode --num 1 --den "1 1" --w-min 0.1 -
   MATCH "--w-min and --w-max go together" OUTDIR lti_bode_half)
 aero_cli_case(analyze_open_loop ARGS analyze --set controller.type=none -o ${out_root}/analyze_open EXIT 2
   MATCH "controller.type = \"none\": there is no loop to analyse" OUTDIR analyze_open)
+
+# Issue 15: design writes its fragment and report; bad input is refused with nothing left behind.
+aero_cli_case(design_high_fidelity ARGS design -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml -o ${out_root}/design
+  EXIT 0 MATCH "v = +40 m/s +G0 = 5\\.81 +GM = +8\\.32 dB +PM = +66\\.1 deg.*wrote .*controller\\.toml"
+  OUTDIR design FILES controller.toml design.json)
+aero_cli_case(design_no_authority ARGS design --set aero.model=stall -o ${out_root}/design_no_authority EXIT 2
+  MATCH "design: the flap has no authority at aero.trim_angle_rad = 0.785398" OUTDIR design_no_authority)
+aero_cli_case(design_bad_speed ARGS design -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml --speeds 20,-5
+  -o ${out_root}/design_bad_speed EXIT 2 MATCH "vehicle.speed_m_per_s = -5" OUTDIR design_bad_speed)
+aero_cli_case(state_space_mismatch ARGS simulate --set controller.type=state-space "--set" "controller.ss_a=[[-1.0]]"
+  "--set" "controller.ss_b=[[1.0], [2.0]]" "--set" "controller.ss_c=[[1.0]]" -o ${out_root}/ss_mismatch EXIT 2
+  MATCH "controller: B is 2x1, expected 1x1" OUTDIR ss_mismatch)
+# The seed's double notch on the high-fidelity car meets the specification nowhere (study spec at
+# one speed; test_design checks the designed controller's points).
+aero_cli_case(spec_seed_40 ARGS study spec -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml --speeds 40
+  --fractions 0.25 --braking-demands 1 -o ${out_root}/spec_seed EXIT 0
+  MATCH "constant +40 +1 +3% .*FAIL: settling steady-state error.*0 of 3 points meet the specification"
+  OUTDIR spec_seed FILES spec.csv spec.json spec.png)
+aero_cli_case(spec_open_loop ARGS study spec --set controller.type=none -o ${out_root}/spec_open EXIT 2
+  MATCH "the specification is for a closed loop" OUTDIR spec_open)
