@@ -13,8 +13,8 @@
 // output but the measured one is computed.
 //
 // make_closed_loop asks the plant for a kernel (Plant::static_loop) when the loop has no limits,
-// no exogenous inputs and no schedule; the general loop then hands its right-hand side and Jacobian to the
-// kernel and keeps everything else (signals, events, linear structure). A plant answers with
+// no exogenous inputs and no schedule; the general loop then hands its right-hand side and
+// Jacobian to the kernel and keeps everything else (signals, events, linear structure). A plant answers with
 // StaticLoopKernel<Model, NC> for a Model that repeats its own floating-point operations, so the
 // kernel's derivatives are the general loop's bit for bit (tests/test_static_loop.cpp).
 //
