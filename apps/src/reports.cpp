@@ -1,7 +1,9 @@
 #include "aero/app/reports.hpp"
 
 #include "aero/app/json_number.hpp"
+#include "aero/app/scenario.hpp"
 #include "aero/core/closed_loop.hpp"
+#include "aero/models/traction_capacity.hpp"
 #include "aero/models/vehicle_system.hpp"
 #include "aero/solvers/registry.hpp"
 
@@ -502,10 +504,14 @@ nlohmann::json simulation_json(const Config& config, const ScenarioResult& r) {
                       {"warnings", warnings_json(r)},
                       {"versions", versions_json()}};
   if (r.setup.closed_loop) {
+    const DemandCheck demand = check_demand(config);
     j["loop"] = {{"controller", {{"num", r.setup.controller->num}, {"den", r.setup.controller->den}}},
                  {"prefilter", r.setup.prefilter},
                  {"feedback_gain", r.setup.feedback_gain},
-                 {"demand_step_N", config.scenario.demand_step_N}};
+                 {"demand_step_N", config.scenario.demand_step_N},
+                 {"demand_deliverable", demand.deliverable},
+                 {"demand_capacity_N", json_number(demand.capacity_N)},
+                 {"demand_note", demand.message}};
   }
   if (r.traction_deviation) {
     nlohmann::json dev = {{"signal", "additional traction, nonlinear - linear"},
@@ -524,6 +530,40 @@ nlohmann::json simulation_json(const Config& config, const ScenarioResult& r) {
     j["deviation"] = dev;
   }
   return j;
+}
+
+DemandCheck check_demand(const Config& config) {
+  DemandCheck c;
+  const double demand = config.scenario.demand_step_N;
+  const models::TractionLimits limits = traction_limits(config.actuator);
+  const double v0 = config.plant.base.speed_m_per_s;
+  try {
+    const models::TractionEnvelope e = models::traction_envelope(config.plant, limits, v0);
+    c.capacity_N = e.increase.traction_delta_N;
+    const models::SteadyFlapPoint& edge = demand >= 0.0 ? e.increase : e.reduction;
+    if (demand > e.increase.traction_delta_N || demand < e.reduction.traction_delta_N) {
+      c.deliverable = false;
+      c.message = fmt::format("the demand {} N is beyond what the flap can hold at {} m/s: {} {:.4g} N at alpha = "
+                              "{:.4g} rad ({:.1f} deg), limited by {}",
+                              demand, v0, demand >= 0.0 ? "at most" : "at least", edge.traction_delta_N,
+                              edge.alpha_rad, edge.alpha_rad * 180.0 / std::numbers::pi, to_string(edge.limit));
+      return c;
+    }
+    if (config.plant.vehicle.speed_profile == models::SpeedProfile::kBraking && demand > 0.0) {
+      const models::DemandSpeedRange range = models::demand_speed_range(config.plant, limits, demand);
+      if (range.lowest_speed_m_per_s > range.floor_speed_m_per_s) {
+        const double t = config.plant.vehicle.braking_start_s +
+                         (v0 - range.lowest_speed_m_per_s) / config.plant.vehicle.deceleration_m_per_s2;
+        c.deliverable = false;
+        c.message = fmt::format("the demand {} N is deliverable while braking only down to {:.4g} m/s (t = {:.4g} s; "
+                                "limited by {}); below it the flap cannot restore the trim's downforce",
+                                demand, range.lowest_speed_m_per_s, t, to_string(range.limit_at_lowest));
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    c.message = std::string("the traction capacity is not available: ") + e.what();
+  }
+  return c;
 }
 
 std::string simulation_text(const Config& config, const ScenarioResult& r) {
@@ -626,6 +666,10 @@ std::string simulation_text(const Config& config, const ScenarioResult& r) {
   }
   out += "  solver statistics:\n";
   for (const PlantRun& run : r.runs) out += fmt::format("    {:<10} {}\n", run.plant, run.integration.brief_report());
+  if (r.setup.closed_loop) {
+    const DemandCheck demand = check_demand(config);
+    if (!demand.message.empty()) out += fmt::format("  {}: {}\n", demand.deliverable ? "note" : "WARNING", demand.message);
+  }
   return out + warnings_text(r);
 }
 

@@ -25,10 +25,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// inside the spec's [0, +10 %].
 constexpr double kZeroSteadyErrorPct = 1e-6;
 
-models::TractionLimits limits_of(const Config& config) {
-  return {hard_stops(config.actuator), config.actuator.torque_limit_N_m};
-}
-
 /// The point's own configuration: flat road, its speed profile, speed, demand and span.
 Config point_config(const Config& base, const SpecPoint& p) {
   Config c = base;
@@ -49,7 +45,7 @@ void braking_points(const Config& config, const SpecStudyOptions& o, std::vector
   for (const double demand : o.braking_demands_N) {
     // Judged while the demand is at most half of what the flap can deliver, as the constant-speed
     // steps are: until max ΔF_f(v) falls to twice the demand.
-    const models::DemandSpeedRange range = models::demand_speed_range(p, limits_of(config), 2.0 * demand);
+    const models::DemandSpeedRange range = models::demand_speed_range(p, traction_limits(config.actuator), 2.0 * demand);
     if (!range.deliverable_at_nominal) continue;
     const double horizon =
         p.vehicle.braking_start_s + (v0 - range.lowest_speed_m_per_s) / p.vehicle.deceleration_m_per_s2;
@@ -80,7 +76,7 @@ void judge(SpecOutcome& o, const Specification& s, double current_limit_A) {
 std::vector<SpecPoint> spec_points(const Config& config, const SpecStudyOptions& o) {
   std::vector<SpecPoint> out;
   for (const double v : o.speeds_m_per_s) {
-    const double capacity = models::traction_capacity(config.plant, limits_of(config), v).increase.traction_delta_N;
+    const double capacity = models::traction_capacity(config.plant, traction_limits(config.actuator), v).increase.traction_delta_N;
     std::vector<double> demands{1.0};
     for (const double f : o.fractions) demands.push_back(f * capacity);
     for (const double d : demands) {

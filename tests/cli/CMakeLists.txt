@@ -263,3 +263,10 @@ aero_cli_case(spec_seed_40 ARGS study spec -c ${PROJECT_SOURCE_DIR}/configs/high
   OUTDIR spec_seed FILES spec.csv spec.json spec.png)
 aero_cli_case(spec_open_loop ARGS study spec --set controller.type=none -o ${out_root}/spec_open EXIT 2
   MATCH "the specification is for a closed loop" OUTDIR spec_open)
+# A demand beyond the capacity (32.23 N at 40 m/s on the high-fidelity car) is flagged with the
+# number and the limit, not silently attempted.
+aero_cli_case(simulate_demand_beyond_capacity ARGS simulate -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml
+  --set road.profile=flat --set vehicle.speed_profile=constant --set scenario.demand_step_N=40 --plant linear
+  -o ${out_root}/beyond_capacity EXIT 0
+  MATCH "WARNING: the demand 40 N is beyond what the flap can hold at 40 m/s: at most 32\\.23 N at alpha = 0\\.7854 rad \\(45\\.0 deg\\), limited by lift maximum"
+  OUTDIR beyond_capacity FILES timeseries.csv summary.json response.png)

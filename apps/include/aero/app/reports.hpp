@@ -74,6 +74,18 @@ struct LinearizationReport {
 /// versions. Holds no wall-clock times, so the same input gives a bit-identical file.
 [[nodiscard]] nlohmann::json simulation_json(const Config& config, const ScenarioResult& result);
 [[nodiscard]] std::string simulation_text(const Config& config, const ScenarioResult& result);
+
+/// Closed loop: whether the demand step is within what the flap can hold at steady state
+/// (models::traction_envelope at the nominal speed; when braking, models::demand_speed_range down
+/// to the floor speed). A demand beyond is flagged, with the number and what limits it, never
+/// silently attempted: `deliverable` false and `message` says why; `message` also says when the
+/// capacity cannot be computed.
+struct DemandCheck {
+  bool deliverable{true};
+  double capacity_N{0.0};  ///< The largest additional traction at the nominal speed [N].
+  std::string message;     ///< Empty when deliverable throughout.
+};
+[[nodiscard]] DemandCheck check_demand(const Config& config);
 /// One "warning:" line per physical-range violation of each run (empty when there are none);
 /// part of simulation_text.
 [[nodiscard]] std::string warnings_text(const ScenarioResult& result);
