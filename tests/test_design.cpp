@@ -108,8 +108,10 @@ TEST_CASE("an input gain k(r) = 2 at every demand runs the loop as controller.ga
   set_value(tabled, "controller.input_gain", aero::NumberMatrix{{2.0, 2.0}});
   Config doubled = designed;
   doubled.controller.gain = 2.0;
-  const auto& y1 = run_scenario(tabled, PlantSelection::kNonlinear).runs.front().signal("traction");
-  const auto& y2 = run_scenario(doubled, PlantSelection::kNonlinear).runs.front().signal("traction");
+  const ScenarioResult r1 = run_scenario(tabled, PlantSelection::kNonlinear);
+  const ScenarioResult r2 = run_scenario(doubled, PlantSelection::kNonlinear);
+  const auto& y1 = r1.runs.front().signal("traction");
+  const auto& y2 = r2.runs.front().signal("traction");
   REQUIRE(y1.size() == y2.size());
   double worst = 0.0;
   for (std::size_t i = 0; i < y1.size(); ++i) worst = std::max(worst, std::abs(y1[i] - y2[i]));
