@@ -60,17 +60,14 @@ struct LoopAnalysis {
 [[nodiscard]] nlohmann::json analysis_json(const LoopAnalysis& a);
 
 /// The `analyze` subcommand.
-class AnalyzeCommand {
+class AnalyzeCommand : public ConfiguredCommand {
  public:
   void add_to(CLI::App& app);
-  [[nodiscard]] bool selected() const { return cmd_ != nullptr && *cmd_; }
   int run() const;
 
  private:
-  ConfigOptions config_;
   std::string out_dir_ = "out/analyze";
   bool json_ = false;
-  CLI::App* cmd_ = nullptr;
 };
 
 }  // namespace aero::app

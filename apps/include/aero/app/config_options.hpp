@@ -30,4 +30,15 @@ struct ConfigOptions {
   [[nodiscard]] Config load() const { return load_config(files, assignments); }
 };
 
+/// What every subcommand that reads the configuration has: its CLI11 node and -c/--set. The
+/// derived command adds its own options in add_to and acts in run().
+class ConfiguredCommand {
+ public:
+  [[nodiscard]] bool selected() const { return cmd_ != nullptr && *cmd_; }
+
+ protected:
+  ConfigOptions config_;
+  CLI::App* cmd_{nullptr};
+};
+
 }  // namespace aero::app

@@ -85,20 +85,17 @@ struct ControllerDesign {
                                           const GainTable& gains = {});
 
 /// The `design` subcommand.
-class DesignCommand {
+class DesignCommand : public ConfiguredCommand {
  public:
   void add_to(CLI::App& app);
-  [[nodiscard]] bool selected() const { return cmd_ != nullptr && *cmd_; }
   int run() const;
 
  private:
-  ConfigOptions config_;
   DesignTuning tuning_;
   std::string method_{"lqi"};
   std::vector<double> speeds_;  ///< Empty: one design at the configured speed; else a schedule.
   std::string out_dir_{"out/design"};
   bool json_{false};
-  CLI::App* cmd_{nullptr};
 };
 
 }  // namespace aero::app

@@ -73,17 +73,14 @@ struct SpecStudyOptions {
 /// One point, judged against `spec`; a failed run is an outcome with `error`, never an exception.
 [[nodiscard]] SpecOutcome run_spec_point(const Config& config, const SpecPoint& point, const Specification& spec);
 
-class SpecStudyCommand {
+class SpecStudyCommand : public ConfiguredCommand {
  public:
   void add_to(CLI::App& study);
-  [[nodiscard]] bool selected() const { return cmd_ != nullptr && *cmd_; }
   int run() const;
 
  private:
-  ConfigOptions config_;
   SpecStudyOptions options_;
   std::string out_dir_{"out/spec"};
-  CLI::App* cmd_{nullptr};
 };
 
 }  // namespace aero::app
