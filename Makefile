@@ -1,5 +1,6 @@
 # ActiveAero: the two commands a user needs.
-#   make run   install missing packages, build the release preset, run the default scenario
+#   make run   install missing packages, build the release preset, run the default scenario, then design a
+#              controller for the high-fidelity car and check the specification for it and the seed
 #   make test  install missing packages, build, run the whole suite, then again under ASan+UBSan
 #   make fuzz  install clang-14 + libFuzzer, build tests/fuzz (ASan+UBSan), run each harness FUZZ_SECONDS
 #   make cluster-test  install Slurm + MUNGE, start a private one-node Slurm, run docs/cluster.md's recipes
