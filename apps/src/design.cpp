@@ -54,13 +54,15 @@ StateSpace traction_plant(const Config& config) {
   return g;
 }
 
-StateSpace reference_filter(const StateSpace& plant, const DesignTuning& tuning) {
-  if (!(tuning.notch_max_damping > 0.0)) return StateSpace();
-  return mode_notch_filter(plant, tuning.notch_max_damping, 1.0, 100.0);
+std::optional<StateSpace> reference_filter(const StateSpace& plant, const DesignTuning& tuning) {
+  if (!(tuning.notch_max_damping > 0.0)) return std::nullopt;
+  StateSpace f = mode_notch_filter(plant, tuning.notch_max_damping, 1.0, 100.0);
+  if (f.n_states() == 0) return std::nullopt;
+  return f;
 }
 
 ControllerDesign design_controller(const Config& config, const DesignTuning& tuning, const Vector& scaling,
-                                   const StateSpace& filter) {
+                                   const std::optional<StateSpace>& filter) {
   ControllerDesign d;
   d.speed_m_per_s = config.plant.base.speed_m_per_s;
   d.plant = traction_plant(config);
@@ -93,8 +95,7 @@ ControllerDesign design_controller(const Config& config, const DesignTuning& tun
   d.weights.state_noise = tuning.state_noise;
   d.weights.reference_to_observer = tuning.two_degrees_of_freedom;
   d.design = design_lqi(d.plant, d.weights, scaling);
-  const StateSpace f = filter.D.size() > 0 ? filter : reference_filter(d.plant, tuning);
-  if (f.n_states() > 0) d.design.controller = with_reference_filter(d.design.controller, f);
+  if (filter) d.design.controller = with_reference_filter(d.design.controller, *filter);
   return d;
 }
 
@@ -279,16 +280,15 @@ std::string point_text(const nlohmann::json& p) {
 
 int DesignCommand::run() const {
   const Config config = config_.load();
+  const StateSpace reference_plant = traction_plant(config);
+  const std::optional<StateSpace> filter = reference_filter(reference_plant, tuning_);
   std::vector<ControllerDesign> designs;
   if (speeds_.empty()) {
-    designs.push_back(design_controller(config, tuning_));
+    designs.push_back(design_controller(config, tuning_, Vector(), filter));
   } else {
-    // One set of state coordinates for every point (the balancing at the configured speed), so the
-    // schedule's matrices can be interpolated.
-    const StateSpace reference_plant = traction_plant(config);
+    // One set of state coordinates and one reference filter for every point (those at the
+    // configured speed), so the schedule's matrices can be interpolated.
     const Vector scaling = balancing_scaling(reference_plant);
-    StateSpace filter = reference_filter(reference_plant, tuning_);
-    if (filter.D.size() == 0) filter.D = Matrix::Constant(1, 1, 1.0);  // none, the same at every point
     for (const double v : speeds_) {
       Config at = config;
       at.plant.base.speed_m_per_s = v;

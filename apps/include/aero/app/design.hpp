@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,16 +68,17 @@ struct ControllerDesign {
 [[nodiscard]] StateSpace traction_plant(const Config& config);
 
 /// `scaling`: the observer's state coordinates (design_lqi); empty = the plant's balancing.
-/// `filter`: the reference filter; empty (no states, D = 1 or empty) = from this plant.
+/// `filter`: the reference filter to add (reference_filter), or none.
 /// Throws ConfigError when the plant has no authority at the trim point (G0 ≈ 0) and
 /// std::runtime_error (care's) when the Riccati equations have no stabilising solution.
 [[nodiscard]] ControllerDesign design_controller(const Config& config, const DesignTuning& tuning,
                                                  const Vector& scaling = Vector(),
-                                                 const StateSpace& filter = StateSpace());
+                                                 const std::optional<StateSpace>& filter = std::nullopt);
 
-/// The reference filter for `tuning` from the plant at the configured speed (a schedule uses this
-/// one filter at every point, so that the points share their states).
-[[nodiscard]] StateSpace reference_filter(const StateSpace& plant, const DesignTuning& tuning);
+/// The reference filter for `tuning` from the plant at the configured speed, or none (shaping off,
+/// or no mode to notch). A schedule uses this one filter at every point, so that the points share
+/// their states.
+[[nodiscard]] std::optional<StateSpace> reference_filter(const StateSpace& plant, const DesignTuning& tuning);
 
 /// The [controller] fragment for `design`, with a header naming how it was made: type
 /// "state-space" for one design, "scheduled" on the designs' speeds for several (which must share
