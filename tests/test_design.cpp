@@ -90,6 +90,16 @@ TEST_CASE("the designed scheduled LQI meets the specification where the seed dou
   CHECK(ok.settling_time_s <= spec.settling_time_max_s);
   CHECK(ok.gain_margin_dB >= spec.gain_margin_min_dB);
   CHECK(ok.phase_margin_deg >= spec.phase_margin_min_deg);
+  // The margins judged are the worse of the trim's and the operating point's; a vanishing demand
+  // settles at the trim itself, so its two sets agree (the operating point's loop is re-trimmed
+  // and re-linearised, the trim's is not: a check of that path).
+  CHECK(ok.gain_margin_dB == std::min(ok.gain_margin_trim_dB, ok.gain_margin_op_dB));
+  CHECK(ok.operating_alpha_rad > base.plant.base.trim_angle_rad);
+  SpecPoint tiny = point;
+  tiny.demand_N = 1e-4;
+  const SpecOutcome small = run_spec_point(designed, tiny, spec);
+  CHECK(small.gain_margin_op_dB == Approx(small.gain_margin_trim_dB).epsilon(1e-4));
+  CHECK(small.phase_margin_op_deg == Approx(small.phase_margin_trim_deg).epsilon(1e-4));
   // The seed's double notch on the same car: no integral action, it settles short of the demand
   // (−0.50 %, `study spec` on configs/high-fidelity.toml).
   const SpecOutcome seed = run_spec_point(base, point, spec);
@@ -119,7 +129,7 @@ TEST_CASE("an input gain k(r) = 2 at every demand runs the loop as controller.ga
 }
 
 TEST_CASE("the input gain table: linear between its points, held beyond, and refused when malformed", "[design]") {
-  const aero::InputGainTable t{{0.0, 10.0, 20.0}, {1.0, 1.5, 3.0}};
+  const aero::InputGainTable t{{{{0.0, 10.0, 20.0}, {1.0, 1.5, 3.0}}}, {}};
   CHECK(t.at(-1.0) == 1.0);
   CHECK(t.at(5.0) == Approx(1.25));
   CHECK(t.at(15.0) == Approx(2.25));
@@ -127,9 +137,24 @@ TEST_CASE("the input gain table: linear between its points, held beyond, and ref
   Config c = load_config(kHighFidelity, {});
   set_value(c, "controller.input_gain_demand_N", aero::NumberMatrix{{0.0, 10.0}});
   set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0}});
-  CHECK_THROWS_WITH(make_setup(c), Catch::Contains("must be one row each of equal length"));
+  CHECK_THROWS_WITH(make_setup(c), Catch::Contains("must have the same shape"));
   set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0, -1.0}});
   CHECK_THROWS_WITH(make_setup(c), Catch::Contains("controller.input_gain = -1 at a demand of 10 N: must be > 0"));
+  set_value(c, "controller.input_gain_demand_N", aero::NumberMatrix{{0.0, 10.0}, {0.0, 20.0}});
+  set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0, 2.0}, {1.0, 2.0}});
+  CHECK_THROWS_WITH(make_setup(c), Catch::Contains("several rows need controller.type = \"scheduled\""));
+}
+
+TEST_CASE("the input gain table on (demand, speed): linear in r along each row, linear in v between rows",
+          "[design]") {
+  // Rows at 20 and 40 m/s; by hand: at r = 5, k = 1.5 on the first row and 1.25 on the second.
+  const aero::InputGainTable t{{{{0.0, 10.0}, {1.0, 2.0}}, {{0.0, 20.0}, {1.0, 2.0}}}, {20.0, 40.0}};
+  CHECK(t.at(5.0, 20.0) == Approx(1.5));
+  CHECK(t.at(5.0, 40.0) == Approx(1.25));
+  CHECK(t.at(5.0, 30.0) == Approx(1.375));
+  CHECK(t.at(5.0, 10.0) == Approx(1.5));   // held below the first speed
+  CHECK(t.at(5.0, 70.0) == Approx(1.25));  // and above the last
+  CHECK(t.at(30.0, 30.0) == Approx(2.0));
 }
 
 TEST_CASE("the design's input gain table undoes the DC gain's fall toward the lift maximum", "[design]") {

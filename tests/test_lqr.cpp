@@ -169,6 +169,52 @@ TEST_CASE("design_lqi: the loop's poles are the regulator's and the observer's (
   }
 }
 
+TEST_CASE("design_lqi: a prescribed degree of stability moves every pole left of -a (Anderson & Moore)", "[lqr]") {
+  // First-order plant x' = a x + b u, y = x: the observer's Riccati equation on a + α is scalar,
+  // 2(a + α)P − P²/V + W = 0, so its pole is a − P/V = −α − sqrt((a + α)² + W/V), with
+  // W = (σ_u² + σ_x²·max(σ_u², 1))·b² (design_lqi's process noise; coordinate-free).
+  const double a = -0.5, b = 2.0;
+  aero::StateSpace g{Matrix::Constant(1, 1, a), Matrix::Constant(1, 1, b), Matrix::Constant(1, 1, 1.0),
+                     Matrix::Zero(1, 1), {}, {}, {}};
+  aero::LqiWeights w;
+  w.input_noise = 0.3;
+  w.state_noise = 1e-3;
+  w.measurement_noise = 2.0;
+  for (const double alpha : {0.0, 1.0, 4.0}) {
+    CAPTURE(alpha);
+    w.observer_decay_per_s = alpha;
+    const aero::LqiDesign d = aero::design_lqi(g, w);
+    const double noise = (w.input_noise + w.state_noise * std::max(w.input_noise, 1.0)) * b * b;
+    REQUIRE(d.observer_poles.size() == 1);
+    CHECK(d.observer_poles[0].real() ==
+          Approx(-alpha - std::sqrt((a + alpha) * (a + alpha) + noise / w.measurement_noise)).epsilon(1e-10));
+  }
+  // The lightly damped two-mode plant: every regulator and observer pole left of −a_r, −a_o, and
+  // the separation principle still holds (the assembled loop's poles are theirs).
+  const aero::StateSpace two = two_mode_plant();
+  aero::LqiWeights lw;
+  lw.integral_weight = 50.0;
+  lw.input_weight = 1e-3;
+  lw.input_noise = 1e-2;  // a slow Kalman filter: its poles near the modes' (ζ ≈ 0.02 ... 0.05)
+  const aero::LqiDesign plain = aero::design_lqi(two, lw);
+  double slowest_plain = -1e300;
+  for (const auto& p : plain.observer_poles) slowest_plain = std::max(slowest_plain, p.real());
+  CHECK(slowest_plain > -1.0);
+  lw.regulator_decay_per_s = 2.0;
+  lw.observer_decay_per_s = 3.0;
+  const aero::LqiDesign shifted = aero::design_lqi(two, lw);
+  for (const auto& p : shifted.regulator.closed_loop_poles) CHECK(p.real() < -2.0);
+  for (const auto& p : shifted.observer_poles) CHECK(p.real() < -3.0);
+  const aero::ComplexVector actual = assembled_loop(two, shifted.controller).poles();
+  for (const auto& p : shifted.observer_poles) {
+    double nearest = 1e300;
+    for (const auto& q : actual) nearest = std::min(nearest, std::abs(p - q));
+    CHECK(nearest < 1e-6 * std::max(1.0, std::abs(p)));
+  }
+  lw.observer_decay_per_s = -1.0;
+  CHECK_THROWS_WITH(aero::design_lqi(two, lw), Catch::Contains("observer decay rate = -1 must be >= 0"));
+}
+
 TEST_CASE("design_lqi: refuses a MIMO plant, feedthrough and bad weights", "[lqr]") {
   aero::StateSpace g = two_mode_plant();
   aero::LqiWeights w;

@@ -286,6 +286,38 @@ TEST_CASE("high-fidelity car: the capacity is the plant's own steady state and t
   }
 }
 
+TEST_CASE("steady_point_for_demand: the angle whose steady state delivers the demand", "[capacity]") {
+  // Flat plate, constant μ: ΔF_f(α) = μ q A C_N90 (sin α cos α − sin α₀ cos α₀), so the angle for a
+  // demand d is α = ½ asin(2 (d/(μ q A C_N90) + sin α₀ cos α₀)) below 45° (the closed form).
+  const VehiclePlantParameters p = flat_plate(40.0);
+  const TractionLimits limits = stops(0.0, kPi / 2.0);
+  for (const double v : {30.0, 50.0}) {
+    const double scale = p.base.friction_coefficient * dynamic_force_N(p, v) * p.aero.normal_force_coefficient_90;
+    const double s0 = std::sin(p.base.trim_angle_rad) * std::cos(p.base.trim_angle_rad);
+    const double capacity = traction_capacity(p, limits, v).increase.traction_delta_N;
+    for (const double fraction : {0.25, 0.5, 0.9}) {
+      const double d = fraction * capacity;
+      CAPTURE(v, d);
+      const SteadyFlapPoint s = steady_point_for_demand(p, limits, v, d);
+      CHECK_THAT(s.alpha_rad, WithinAbs(0.5 * std::asin(2.0 * (d / scale + s0)), 1e-9));
+      CHECK_THAT(s.traction_delta_N, WithinAbs(d, 1e-9 * capacity));
+    }
+    CHECK(steady_point_for_demand(p, limits, v, 0.0).alpha_rad == p.base.trim_angle_rad);
+    const double reduction = traction_capacity(p, limits, v).reduction.traction_delta_N;
+    CHECK_THAT(steady_point_for_demand(p, limits, v, 0.5 * reduction).traction_delta_N,
+               WithinAbs(0.5 * reduction, 1e-9 * capacity));
+    CHECK_THROWS_WITH(steady_point_for_demand(p, limits, v, 1.01 * capacity),
+                      Contains("is beyond the capacity") && Contains("lift maximum"));
+  }
+  // The high-fidelity car (deflecting tyre, p_D2, dc motor): Newton on the whole plant with the
+  // flap held at the returned angle gives the demanded traction (a second method).
+  const aero::app::Config c = high_fidelity();
+  VehiclePlantParameters at40 = c.plant;
+  at40.base.speed_m_per_s = 40.0;
+  const SteadyFlapPoint s = steady_point_for_demand(c.plant, aero::app::traction_limits(c.actuator), 40.0, 16.0);
+  CHECK_THAT(newton_steady_outputs(at40, s.alpha_rad)[vehicle::kTractionDelta], WithinAbs(16.0, 1e-7));
+}
+
 TEST_CASE("bad input is refused with a message naming the value", "[capacity][bad-input]") {
   const VehiclePlantParameters p = flat_plate(40.0);
   const TractionLimits limits = stops(0.0, kPi / 2.0);

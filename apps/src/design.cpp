@@ -93,6 +93,8 @@ ControllerDesign design_controller(const Config& config, const DesignTuning& tun
   d.weights.measurement_noise = 1.0;
   d.weights.input_noise = std::pow(tuning.recovery / g0, 2);
   d.weights.state_noise = tuning.state_noise;
+  d.weights.regulator_decay_per_s = tuning.regulator_decay_per_s;
+  d.weights.observer_decay_per_s = tuning.observer_decay_per_s;
   d.weights.reference_to_observer = tuning.two_degrees_of_freedom;
   d.design = design_lqi(d.plant, d.weights, scaling);
   if (filter) d.design.controller = with_reference_filter(d.design.controller, *filter);
@@ -153,7 +155,7 @@ GainTable input_gain_table(const Config& config) {
 }
 
 std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
-                            const GainTable& gain_table) {
+                            const std::vector<GainTable>& gain_tables) {
   const ControllerRealization& k = designs.front().design.controller;
   const bool scheduled = designs.size() > 1;
   std::string speeds, gains;
@@ -186,11 +188,33 @@ std::string controller_toml(const std::vector<ControllerDesign>& designs, const 
   out += "ss_d = " + toml_text(k.feedback.D(0, 0)) + "\n";
   out += "ss_br = " + toml_text(k.reference_input.size() ? rows_of(stacked(designs, part_br)) : NumberMatrix{}) + "\n";
   out += "ss_dr = " + toml_text(k.reference_feedthrough) + "\n";
-  if (!gain_table.demand_N.empty()) {
+  if (!gain_tables.empty()) {
     out += "# Input-gain compensation scheduled on the demand r: the output times k(r) = G0(trim)/G0(the steady\n";
     out += "# state delivering r), the plant's DC gain (1 at r = 0, so the margins above are unchanged).\n";
-    out += "input_gain_demand_N = " + toml_text(NumberMatrix{gain_table.demand_N}) + "\n";
-    out += "input_gain = " + toml_text(NumberMatrix{gain_table.gain}) + "\n";
+    if (scheduled) out += "# One row per schedule speed, interpolated on the measured speed.\n";
+    NumberMatrix demands, gains_rows;
+    for (const GainTable& t : gain_tables) {
+      demands.push_back(t.demand_N);
+      gains_rows.push_back(t.gain);
+    }
+    out += "input_gain_demand_N = " + toml_text(demands) + "\n";
+    out += "input_gain = " + toml_text(gains_rows) + "\n";
+  }
+  return out;
+}
+
+std::vector<GainTable> gain_tables(const std::vector<ControllerDesign>& designs, const Config& config) {
+  std::vector<GainTable> out;
+  std::size_t common = 0;
+  for (const ControllerDesign& d : designs) {
+    Config at = config;
+    at.plant.base.speed_m_per_s = d.speed_m_per_s;
+    out.push_back(input_gain_table(at));
+    common = out.size() == 1 ? out.back().gain.size() : std::min(common, out.back().gain.size());
+  }
+  for (GainTable& t : out) {  // one rectangular matrix: every row on the same trim angles
+    t.demand_N.resize(common);
+    t.gain.resize(common);
   }
   return out;
 }
@@ -227,6 +251,15 @@ void DesignCommand::add_to(CLI::App& app) {
                    "sigma_x^2 [-]: white noise on every (balanced) plant state, relative to the input disturbance: "
                    "damps the observer's error on modes the input barely excites")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd_->add_option("--observer-decay", tuning_.observer_decay_per_s,
+                   "a_o [1/s]: every observer-error pole to the left of -a_o (prescribed degree of stability; a "
+                   "plant off the design point rings at slow observer poles)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd_->add_option("--regulator-decay", tuning_.regulator_decay_per_s,
+                   "a_r [1/s]: every pole of the full-state loop to the left of -a_r (prescribed degree of stability)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd_->add_option("--notch-damping", tuning_.notch_max_damping,
                    "reference shaping: notch the demand at plant modes with damping below this (0 = none)")
@@ -300,8 +333,7 @@ int DesignCommand::run() const {
   for (const auto& f : config_.files) provenance += " -c " + f;
   for (const auto& a : config_.assignments) provenance += " --set " + a;
   if (!speeds_.empty()) provenance += " --speeds " + fmt::format("{}", fmt::join(speeds_, ","));
-  const std::string fragment =
-      controller_toml(designs, provenance, tuning_.gain_compensation ? input_gain_table(config) : GainTable{});
+  const std::string fragment = controller_toml(designs, provenance, tuning_.gain_compensation ? gain_tables(designs, config) : std::vector<GainTable>{});
   const Config designed = with_controller(config, fragment);
 
   nlohmann::json j;
@@ -312,6 +344,8 @@ int DesignCommand::run() const {
                  {"body_rate_weight_N_m_s_per_m", tuning_.body_rate_weight_N_m_s_per_m},
                  {"recovery", tuning_.recovery},
                  {"state_noise", tuning_.state_noise},
+                 {"regulator_decay_per_s", tuning_.regulator_decay_per_s},
+                 {"observer_decay_per_s", tuning_.observer_decay_per_s},
                  {"two_degrees_of_freedom", tuning_.two_degrees_of_freedom},
                  {"notch_max_damping", tuning_.notch_max_damping},
                  {"gain_compensation", tuning_.gain_compensation}};

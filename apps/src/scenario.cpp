@@ -143,27 +143,40 @@ ControllerSchedule make_schedule(const ControllerConfig& c) {
   return s;
 }
 
-/// controller.input_gain_demand_N / input_gain: the table on the demand, or none.
+/// controller.input_gain_demand_N / input_gain: the table on the demand (one row, or one row per
+/// speed of a scheduled controller's controller.schedule_speeds_m_per_s), or none.
 std::optional<InputGainTable> make_input_gain(const ControllerConfig& c) {
   const StateSpaceControllerConfig& m = c.state_space;
   if (m.input_gain_demand.empty() && m.input_gain.empty()) return std::nullopt;
-  if (m.input_gain_demand.size() != 1 || m.input_gain.size() != 1 ||
-      m.input_gain_demand.front().size() != m.input_gain.front().size()) {
-    throw ConfigError(fmt::format("controller.input_gain_demand_N and controller.input_gain must be one row each of "
-                                  "equal length ({} and {} rows)",
-                                  m.input_gain_demand.size(), m.input_gain.size()));
+  if (m.input_gain_demand.size() != m.input_gain.size() ||
+      (!m.input_gain.empty() && m.input_gain_demand.front().size() != m.input_gain.front().size())) {
+    throw ConfigError(fmt::format("controller.input_gain_demand_N ({} rows of {}) and controller.input_gain ({} rows of {}) "
+                                  "must have the same shape",
+                                  m.input_gain_demand.size(), m.input_gain_demand.front().size(), m.input_gain.size(),
+                                  m.input_gain.empty() ? 0 : m.input_gain.front().size()));
   }
   InputGainTable t;
-  t.points = m.input_gain_demand.front();
-  t.gains = m.input_gain.front();
-  for (std::size_t i = 0; i < t.points.size(); ++i) {
-    if (i > 0 && !(t.points[i] > t.points[i - 1])) {
-      throw ConfigError(fmt::format("controller.input_gain_demand_N: the demands must increase ({} then {})",
-                                    t.points[i - 1], t.points[i]));
+  if (m.input_gain.size() > 1) {
+    const std::size_t speeds = m.schedule_speeds.empty() ? 0 : m.schedule_speeds.front().size();
+    if (c.type != ControllerType::kScheduled || speeds != m.input_gain.size()) {
+      throw ConfigError(fmt::format("controller.input_gain has {} rows: several rows need controller.type = \"scheduled\" "
+                                    "and one row per speed of controller.schedule_speeds_m_per_s ({} speeds)",
+                                    m.input_gain.size(), speeds));
     }
-    if (!(t.gains[i] > 0.0)) {
-      throw ConfigError(fmt::format("controller.input_gain = {} at a demand of {} N: must be > 0", t.gains[i], t.points[i]));
+    t.schedule_points = m.schedule_speeds.front();
+  }
+  for (std::size_t row = 0; row < m.input_gain.size(); ++row) {
+    InputGainTable::Row r{m.input_gain_demand[row], m.input_gain[row]};
+    for (std::size_t i = 0; i < r.points.size(); ++i) {
+      if (i > 0 && !(r.points[i] > r.points[i - 1])) {
+        throw ConfigError(fmt::format("controller.input_gain_demand_N: the demands must increase along a row ({} then {})",
+                                      r.points[i - 1], r.points[i]));
+      }
+      if (!(r.gains[i] > 0.0)) {
+        throw ConfigError(fmt::format("controller.input_gain = {} at a demand of {} N: must be > 0", r.gains[i], r.points[i]));
+      }
     }
+    t.rows.push_back(std::move(r));
   }
   if (c.anti_windup == AntiWindup::kBackCalculation) {
     throw ConfigError("controller.anti_windup = \"back-calculation\" cannot take an input gain "

@@ -14,6 +14,8 @@
 #include <iostream>
 #include <limits>
 #include <thread>
+#include <tuple>
+#include <utility>
 
 namespace aero::app {
 namespace {
@@ -71,6 +73,33 @@ void judge(SpecOutcome& o, const Specification& s, double current_limit_A) {
   }
 }
 
+/// GM [dB] and PM [deg] of the configured loop (PM −inf when the loop is unstable).
+std::pair<double, double> margins_dB_deg(const Config& c) {
+  const LoopMargins m = worst_margins(analyze_loop(c).margins);
+  return {20.0 * std::log10(m.gain_margin), m.stable ? m.phase_margin_deg : -std::numeric_limits<double>::infinity()};
+}
+
+/// The loop where a constant-speed step settles: the plant re-trimmed at the angle that delivers
+/// the demand, the controller's input gain k(r, v) at that demand folded into controller.gain.
+Config operating_point_config(const Config& c, double alpha_rad) {
+  Config op = c;
+  const std::optional<InputGainTable> gain = make_setup(c).input_gain;
+  if (gain) op.controller.gain *= gain->at(c.scenario.demand_step_N, c.plant.base.speed_m_per_s);
+  op.plant.base.trim_angle_rad = alpha_rad;
+  validate_config(op);
+  return op;
+}
+
+void judge_margins(SpecOutcome& o, const Config& c) {
+  std::tie(o.gain_margin_trim_dB, o.phase_margin_trim_deg) = margins_dB_deg(c);
+  o.operating_alpha_rad = models::steady_point_for_demand(c.plant, traction_limits(c.actuator), c.plant.base.speed_m_per_s,
+                                                          o.point.demand_N)
+                              .alpha_rad;
+  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(c, o.operating_alpha_rad));
+  o.gain_margin_dB = std::min(o.gain_margin_trim_dB, o.gain_margin_op_dB);
+  o.phase_margin_deg = std::min(o.phase_margin_trim_deg, o.phase_margin_op_deg);
+}
+
 }  // namespace
 
 std::vector<SpecPoint> spec_points(const Config& config, const SpecStudyOptions& o) {
@@ -90,7 +119,8 @@ std::vector<SpecPoint> spec_points(const Config& config, const SpecStudyOptions&
 SpecOutcome run_spec_point(const Config& config, const SpecPoint& point, const Specification& spec) {
   SpecOutcome o;
   o.point = point;
-  o.gain_margin_dB = o.phase_margin_deg = kNaN;
+  o.gain_margin_dB = o.phase_margin_deg = o.gain_margin_trim_dB = o.phase_margin_trim_deg = kNaN;
+  o.operating_alpha_rad = o.gain_margin_op_dB = o.phase_margin_op_deg = kNaN;
   try {
     const Config c = point_config(config, point);
     const ScenarioResult r = run_scenario(c, PlantSelection::kNonlinear);
@@ -106,11 +136,7 @@ SpecOutcome run_spec_point(const Config& config, const SpecPoint& point, const S
     o.peak_current_A = summary.peak_abs_current_A;
     o.stop_contact = c.actuator.hard_stops && (summary.peak_alpha_rad >= c.actuator.angle_max_rad ||
                                                summary.min_alpha_rad <= c.actuator.angle_min_rad);
-    if (!point.braking) {
-      const LoopMargins m = worst_margins(analyze_loop(c).margins);
-      o.gain_margin_dB = 20.0 * std::log10(m.gain_margin);
-      o.phase_margin_deg = m.stable ? m.phase_margin_deg : -std::numeric_limits<double>::infinity();
-    }
+    if (!point.braking) judge_margins(o, c);
     judge(o, spec, c.plant.motor.model == models::MotorModel::kDc ? c.plant.motor.current_limit_A : 0.0);
   } catch (const std::exception& e) {
     o.error = e.what();
@@ -123,7 +149,8 @@ namespace {
 std::string csv_of(const std::vector<SpecOutcome>& outcomes) {
   std::string out =
       "profile,speed_m_per_s,demand_N,capacity_N,demand_fraction,t_end_s,rise_time_s,settling_time_s,"
-      "steady_error_pct,peak_current_A,stop_contact,gain_margin_dB,phase_margin_deg,pass,failures,error\n";
+      "steady_error_pct,peak_current_A,stop_contact,gain_margin_dB,phase_margin_deg,operating_alpha_rad,"
+      "gain_margin_trim_dB,phase_margin_trim_deg,gain_margin_op_dB,phase_margin_op_deg,pass,failures,error\n";
   for (const SpecOutcome& o : outcomes) {
     const SpecPoint& p = o.point;
     std::string failures;
@@ -132,11 +159,13 @@ std::string csv_of(const std::vector<SpecOutcome>& outcomes) {
     for (char& ch : error) {
       if (ch == ',' || ch == '\n' || ch == '"') ch = ' ';
     }
-    out += fmt::format("{},{},{:.6g},{:.6g},{:.4g},{:.4g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{},{},{}\n",
-                       p.braking ? "braking" : "constant", p.speed_m_per_s, p.demand_N, p.capacity_N,
-                       p.demand_N / p.capacity_N, p.t_end_s, o.rise_time_s, o.settling_time_s, o.steady_error_pct,
-                       o.peak_current_A, o.stop_contact ? 1 : 0, o.gain_margin_dB, o.phase_margin_deg,
-                       o.pass() ? 1 : 0, failures, error);
+    out += fmt::format(
+        "{},{},{:.6g},{:.6g},{:.4g},{:.4g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},"
+        "{},{},{}\n",
+        p.braking ? "braking" : "constant", p.speed_m_per_s, p.demand_N, p.capacity_N, p.demand_N / p.capacity_N,
+        p.t_end_s, o.rise_time_s, o.settling_time_s, o.steady_error_pct, o.peak_current_A, o.stop_contact ? 1 : 0,
+        o.gain_margin_dB, o.phase_margin_deg, o.operating_alpha_rad, o.gain_margin_trim_dB, o.phase_margin_trim_deg,
+        o.gain_margin_op_dB, o.phase_margin_op_deg, o.pass() ? 1 : 0, failures, error);
   }
   return out;
 }
@@ -164,6 +193,13 @@ nlohmann::json json_of(const std::vector<SpecOutcome>& outcomes, const Specifica
                       {"stop_contact", o.stop_contact},
                       {"gain_margin_dB", json_number(o.gain_margin_dB)},
                       {"phase_margin_deg", json_number(o.phase_margin_deg)},
+                      {"operating_alpha_rad", json_number(o.operating_alpha_rad)},
+                      {"margins_at_trim",
+                       {{"gain_margin_dB", json_number(o.gain_margin_trim_dB)},
+                        {"phase_margin_deg", json_number(o.phase_margin_trim_deg)}}},
+                      {"margins_at_operating_point",
+                       {{"gain_margin_dB", json_number(o.gain_margin_op_dB)},
+                        {"phase_margin_deg", json_number(o.phase_margin_op_deg)}}},
                       {"pass", o.pass()},
                       {"failures", o.failures},
                       {"error", o.error}});
@@ -189,6 +225,7 @@ std::string text_of(const std::vector<SpecOutcome>& outcomes) {
                        100.0 * o.point.demand_N / o.point.capacity_N, o.rise_time_s, o.settling_time_s,
                        o.steady_error_pct, o.peak_current_A, o.gain_margin_dB, o.phase_margin_deg, result);
   }
+  out += "GM, PM: the worse of the loop linearised at the trim and at the steady state the step settles at\n";
   return out + fmt::format("{} of {} points meet the specification\n", passed, outcomes.size());
 }
 

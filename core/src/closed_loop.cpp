@@ -87,13 +87,25 @@ StateSpace two_input(const ControllerMatrices& c) {
 void check_input_gain(const LoopSpec& spec) {
   if (!spec.input_gain) return;
   const InputGainTable& g = *spec.input_gain;
-  require(!g.points.empty() && g.points.size() == g.gains.size(),
-          fmt::format("the input gain table has {} points and {} gains", g.points.size(), g.gains.size()));
   require(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take an input gain");
-  for (std::size_t i = 0; i < g.points.size(); ++i) {
-    require(std::isfinite(g.points[i]) && (i == 0 || g.points[i] > g.points[i - 1]),
-            "the input gain table's points must be finite and strictly increasing");
-    require(std::isfinite(g.gains[i]) && g.gains[i] > 0.0, "the input gains must be finite and > 0");
+  require(!g.rows.empty(), "the input gain table has no rows");
+  if (g.rows.size() > 1 || !g.schedule_points.empty()) {
+    require(g.schedule_points.size() == g.rows.size(),
+            fmt::format("the input gain table has {} rows for {} schedule points", g.rows.size(), g.schedule_points.size()));
+    require(spec.schedule.has_value(), "an input gain table with schedule points needs a scheduled controller");
+    for (std::size_t i = 1; i < g.schedule_points.size(); ++i) {
+      require(std::isfinite(g.schedule_points[i]) && g.schedule_points[i] > g.schedule_points[i - 1],
+              "the input gain table's schedule points must be finite and strictly increasing");
+    }
+  }
+  for (const InputGainTable::Row& row : g.rows) {
+    require(!row.points.empty() && row.points.size() == row.gains.size(),
+            fmt::format("an input gain row has {} points and {} gains", row.points.size(), row.gains.size()));
+    for (std::size_t i = 0; i < row.points.size(); ++i) {
+      require(std::isfinite(row.points[i]) && (i == 0 || row.points[i] > row.points[i - 1]),
+              "the input gain table's points must be finite and strictly increasing");
+      require(std::isfinite(row.gains[i]) && row.gains[i] > 0.0, "the input gains must be finite and > 0");
+    }
   }
 }
 
@@ -283,6 +295,11 @@ class ClosedLoopSystem final : public OdeSystem {
     return names;
   }
 
+  /// The schedule's variable (e.g. the measured speed) in the plant inputs u_ now; 0 unscheduled.
+  [[nodiscard]] double schedule_value() const {
+    return k_.schedule ? u_[k_.schedule->input] + k_.schedule->offset : 0.0;
+  }
+
   /// e, v and the applied input at (t, z); writes the plant input vector into u_. Of the plant's
   /// outputs only the measured one is evaluated (Plant::output).
   LoopSignals loop_signals(double t, VectorConstRef z) {
@@ -291,7 +308,7 @@ class ClosedLoopSystem final : public OdeSystem {
       k_.exogenous(t, u_);
     }  // without exogenous inputs u_ keeps u_trim (set at construction) but for the controlled one
     u_[k_.ci] = k_.u_trim[k_.ci];
-    if (k_.schedule && !k_.sampled()) interpolate(*k_.schedule, u_[k_.schedule->input] + k_.schedule->offset, c_);
+    if (k_.schedule && !k_.sampled()) interpolate(*k_.schedule, schedule_value(), c_);
     plant_->output(k_.mo, z.head(k_.n), u_, y_);
     const double measured = y_[k_.mo] - k_.y_trim;
     const double r = k_.reference(t);
@@ -299,7 +316,7 @@ class ClosedLoopSystem final : public OdeSystem {
     // Sampled: the output held since the last sample instant (the input gain applied there).
     double v = k_.sampled() ? z[k_.n + k_.nc] : controller_state_output(z) + c_.Dc * e + c_.Dr * r;
     if (k_.input_gain && !k_.sampled()) {
-      gain_ = k_.input_gain->at(r);
+      gain_ = k_.input_gain->at(r, schedule_value());
       v *= gain_;
     }
     double applied = v;
@@ -552,7 +569,7 @@ std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() cons
 void ClosedLoopSystem::sample_update(double t, VectorRef z) {
   const LoopSignals s = loop_signals(t, z);  // e(t_k), r(t_k); also the scheduling variable in u_
   if (k_.schedule) {
-    interpolate(*k_.schedule, u_[k_.schedule->input] + k_.schedule->offset, c_);
+    interpolate(*k_.schedule, schedule_value(), c_);
     d_ = c2d(two_input(c_), k_.sample_time_s, k_.discretization, k_.prewarp_rad_per_s);
   }
   w_ << s.error, s.reference;
@@ -565,7 +582,7 @@ void ClosedLoopSystem::sample_update(double t, VectorRef z) {
     xc_next_.noalias() += d_.Gamma * w_;
     z.segment(k_.n, nc) = xc_next_;
   }
-  z[k_.n + nc] = k_.input_gain ? k_.input_gain->at(s.reference) * v : v;
+  z[k_.n + nc] = k_.input_gain ? k_.input_gain->at(s.reference, schedule_value()) * v : v;
 }
 
 std::vector<SignalInfo> ClosedLoopSystem::signals() const {
@@ -620,12 +637,21 @@ StateSpace two_input_controller(const ControllerRealization& controller) {
   return two_input(matrices_of(controller));
 }
 
-double InputGainTable::at(double r) const {
+double InputGainTable::Row::at(double r) const {
   if (points.size() == 1 || r <= points.front()) return gains.front();
   if (r >= points.back()) return gains.back();
   const auto hi = static_cast<std::size_t>(std::upper_bound(points.begin(), points.end(), r) - points.begin());
   const double w = (r - points[hi - 1]) / (points[hi] - points[hi - 1]);
   return (1.0 - w) * gains[hi - 1] + w * gains[hi];
+}
+
+double InputGainTable::at(double r, double s) const {
+  const std::vector<double>& p = schedule_points;
+  if (p.size() <= 1 || s <= p.front()) return rows.front().at(r);
+  if (s >= p.back()) return rows.back().at(r);
+  const auto hi = static_cast<std::size_t>(std::upper_bound(p.begin(), p.end(), s) - p.begin());
+  const double w = (s - p[hi - 1]) / (p[hi] - p[hi - 1]);
+  return (1.0 - w) * rows[hi - 1].at(r) + w * rows[hi].at(r);
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {

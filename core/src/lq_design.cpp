@@ -40,6 +40,8 @@ void check_weights(const LqiWeights& w) {
   non_negative(w.input_noise, "input noise");
   positive(w.state_noise, "state noise");
   positive(w.measurement_noise, "measurement noise");
+  non_negative(w.regulator_decay_per_s, "regulator decay rate");
+  non_negative(w.observer_decay_per_s, "observer decay rate");
 }
 
 void check_plant(const StateSpace& g) {
@@ -64,7 +66,12 @@ RiccatiSolution augmented_regulator(const StateSpace& g, const LqiWeights& w, co
   q.topLeftCorner(n, n) = w.output_weight * g.C.transpose() * g.C;
   if (qx.size() > 0) q.topLeftCorner(n, n) += qx;
   q(n, n) = w.integral_weight;
-  return lqr(a, b, q, Matrix::Constant(1, 1, w.input_weight));
+  const Matrix shift = w.regulator_decay_per_s * Matrix::Identity(n + 1, n + 1);
+  RiccatiSolution s = lqr(a + shift, b, q, Matrix::Constant(1, 1, w.input_weight));
+  const Eigen::EigenSolver<Matrix> eig(a - b * s.K, false);
+  s.closed_loop_poles.clear();
+  for (Eigen::Index i = 0; i <= n; ++i) s.closed_loop_poles.push_back(eig.eigenvalues()[i]);
+  return s;
 }
 
 Matrix observer_gain(const StateSpace& g, const LqiWeights& w) {
@@ -72,7 +79,8 @@ Matrix observer_gain(const StateSpace& g, const LqiWeights& w) {
   const double b_scale = g.B.cwiseAbs().maxCoeff();
   Matrix noise = w.input_noise * g.B * g.B.transpose();
   noise += w.state_noise * std::max(w.input_noise, 1.0) * b_scale * b_scale * Matrix::Identity(n, n);
-  return lqe(g.A, g.C, noise, Matrix::Constant(1, 1, w.measurement_noise));
+  const Matrix shift = w.observer_decay_per_s * Matrix::Identity(n, n);
+  return lqe(g.A + shift, g.C, noise, Matrix::Constant(1, 1, w.measurement_noise));
 }
 
 }  // namespace

@@ -254,6 +254,28 @@ std::vector<TractionEnvelope> traction_capacity_over_speeds(const VehiclePlantPa
   return out;
 }
 
+SteadyFlapPoint steady_point_for_demand(const VehiclePlantParameters& p, const TractionLimits& limits,
+                                        double speed_m_per_s, double demand_N) {
+  if (!std::isfinite(demand_N)) {
+    throw std::invalid_argument(fmt::format("traction capacity: demand = {} N: expected a finite demand", demand_N));
+  }
+  VehiclePlantParameters at_speed = p;
+  at_speed.base.speed_m_per_s = speed_m_per_s;
+  const TractionEnvelope e = traction_envelope(at_speed, limits, speed_m_per_s);
+  const SteadyFlapPoint& edge = demand_N >= 0.0 ? e.increase : e.reduction;
+  if (demand_N == 0.0) return e.trim;
+  if (demand_N >= 0.0 ? demand_N > edge.traction_delta_N : demand_N < edge.traction_delta_N) {
+    throw std::invalid_argument(fmt::format("traction capacity at {} m/s: a demand of {} N is beyond the {} of {:.6g} N "
+                                            "(limited by: {})",
+                                            speed_m_per_s, demand_N, demand_N > 0.0 ? "capacity" : "largest reduction",
+                                            edge.traction_delta_N, to_string(edge.limit)));
+  }
+  if (demand_N == edge.traction_delta_N) return edge;
+  const SteadyState state(at_speed, speed_m_per_s);
+  const auto excess = [&state, demand_N](double alpha) { return state.traction_delta_N(alpha) - demand_N; };
+  return state.point(bracketed_root(excess, e.trim.alpha_rad, edge.alpha_rad), edge.limit);
+}
+
 DemandSpeedRange demand_speed_range(const VehiclePlantParameters& p, const TractionLimits& limits, double demand_N) {
   if (!std::isfinite(demand_N)) {
     throw std::invalid_argument(fmt::format("traction capacity: demand = {} N: expected a finite demand", demand_N));

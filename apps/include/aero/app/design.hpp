@@ -34,6 +34,8 @@ struct DesignTuning {
   double body_rate_weight_N_m_s_per_m{0.0};  ///< w_b: the body's vertical velocity weighted as torque [N·m·s/m].
   double recovery{0.1};                      ///< β [-].
   double state_noise{1e-9};                  ///< σ_x² relative (LqiWeights::state_noise) [-].
+  double regulator_decay_per_s{0.0};         ///< LqiWeights::regulator_decay_per_s [1/s].
+  double observer_decay_per_s{0.0};          ///< LqiWeights::observer_decay_per_s [1/s].
   bool two_degrees_of_freedom{true};
   /// Reference shaping: notches at the plant's modes with ζ below this in [1, 100] rad/s
   /// (mode_notch_filter; the body mode, ζ 0.02 at 13.2 rad/s on the high-fidelity car); 0 = none
@@ -53,6 +55,7 @@ struct GainTable {
   std::vector<double> gain;
 };
 [[nodiscard]] GainTable input_gain_table(const Config& config);
+
 
 /// The design at the configured operating point: the plant's SISO linearisation, the weights
 /// and the controller.
@@ -80,11 +83,15 @@ struct ControllerDesign {
 /// their states.
 [[nodiscard]] std::optional<StateSpace> reference_filter(const StateSpace& plant, const DesignTuning& tuning);
 
+/// input_gain_table at each design's speed, cut to the shortest (every row on the same trim angles,
+/// so the rows make one rectangular controller.input_gain matrix: one row per schedule speed).
+[[nodiscard]] std::vector<GainTable> gain_tables(const std::vector<ControllerDesign>& designs, const Config& config);
+
 /// The [controller] fragment for `design`, with a header naming how it was made: type
 /// "state-space" for one design, "scheduled" on the designs' speeds for several (which must share
 /// their state coordinates).
 [[nodiscard]] std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
-                                          const GainTable& gains = {});
+                                          const std::vector<GainTable>& gain_tables = {});
 
 /// The `design` subcommand.
 class DesignCommand : public ConfiguredCommand {

@@ -52,8 +52,18 @@ struct SpecOutcome {
   double steady_error_pct{0.0};
   double peak_current_A{0.0};
   bool stop_contact{false};
-  double gain_margin_dB{0.0};   ///< NaN for braking points (no single operating point).
+  /// The margins judged: the worse of those at the trim (where the step starts) and at the
+  /// operating point it settles at. NaN for braking points (no single operating point).
+  double gain_margin_dB{0.0};
   double phase_margin_deg{0.0};
+  double gain_margin_trim_dB{0.0};   ///< Of the loop linearised at the trim.
+  double phase_margin_trim_deg{0.0};
+  /// The operating point: the flap angle of the steady state delivering the demand
+  /// (steady_point_for_demand), the plant linearised there and the controller as scheduled there
+  /// (its input gain k(r, v) folded into the loop gain).
+  double operating_alpha_rad{0.0};
+  double gain_margin_op_dB{0.0};
+  double phase_margin_op_deg{0.0};
   std::vector<std::string> failures;  ///< The metrics that miss the spec ("rise", "settling", ...); empty = pass.
   std::string error;                  ///< The run's failure, if it failed.
   [[nodiscard]] bool pass() const { return failures.empty() && error.empty(); }

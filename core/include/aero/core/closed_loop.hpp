@@ -81,9 +81,20 @@ struct ControllerSchedule {
 /// keeps the linearised loop at the trim, and every margin, unchanged. (Scheduled on r, not on the
 /// measured flap angle: k(α)·v would add a torque k'(α)·v·δα, a negative stiffness on the flap.)
 struct InputGainTable {
-  std::vector<double> points;   ///< Strictly increasing values of r (units of the reference).
-  std::vector<double> gains;    ///< k at each point, > 0.
-  [[nodiscard]] double at(double r) const;
+  /// k(r) at one value of the schedule's variable.
+  struct Row {
+    std::vector<double> points;  ///< Strictly increasing values of r (units of the reference).
+    std::vector<double> gains;   ///< k at each point, > 0.
+    [[nodiscard]] double at(double r) const;
+  };
+  std::vector<Row> rows;  ///< One row, or one per schedule point.
+  /// Empty (one row, whatever the schedule's variable), or the values of the controller
+  /// schedule's variable (LoopSpec::schedule, e.g. the measured speed) at which the rows hold,
+  /// strictly increasing: k(r, s) is linear in s between the bracketing rows (each linear in r),
+  /// held beyond the end rows. The demand a flap angle delivers grows with v², so a table built at
+  /// one speed over-compensates at a higher one.
+  std::vector<double> schedule_points;
+  [[nodiscard]] double at(double r, double schedule_value = 0.0) const;
 };
 
 /// The scheduled controller at one value of its variable (as the loop interpolates it).

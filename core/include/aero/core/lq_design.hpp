@@ -32,6 +32,14 @@ struct LqiWeights {
   double state_noise{1e-9};        ///< σ_x², on every state, relative to σ_u²·max|B|² [-].
   double measurement_noise{1.0};   ///< σ_y², measurement-noise intensity [unit(y)²·s].
   bool reference_to_observer{true};  ///< Two degrees of freedom (B_r = [L; 0]).
+  /// Prescribed degree of stability (Anderson & Moore, "Optimal Control", §3.5): the Riccati
+  /// equations are solved for A + a·I, so every pole of the full-state loop (regulator_decay) or of
+  /// the observer error (observer_decay) has real part < −a; 0 = plain LQ [1/s]. A Kalman filter
+  /// with little process noise leaves its poles near a lightly damped plant mode; the nominal
+  /// linear loop never shows them (the error is unobservable from the reference), a plant that
+  /// differs from the model rings at them for as long as they take to decay.
+  double regulator_decay_per_s{0.0};
+  double observer_decay_per_s{0.0};
 };
 
 struct LqiDesign {

@@ -93,6 +93,15 @@ struct TractionEnvelope {
 [[nodiscard]] TractionEnvelope traction_capacity(const VehiclePlantParameters& p, const TractionLimits& limits,
                                                  double speed_m_per_s);
 
+/// The steady state that delivers `demand_N` at speed v, the car trimmed at v (ΔF_f against that
+/// trim, as traction_capacity measures it): the angle between α₀ and the capacity's (a reduction's,
+/// for a negative demand) where ΔF_f = demand, by TOMS 748 (ΔF_f is monotonic there: the edges are
+/// the extrema). The operating point a demand step settles at, where the loop is linearised to
+/// judge it. Throws as traction_envelope does, and std::invalid_argument for a non-finite demand
+/// or one beyond the capacity (or the reduction) at v, naming both.
+[[nodiscard]] SteadyFlapPoint steady_point_for_demand(const VehiclePlantParameters& p, const TractionLimits& limits,
+                                                      double speed_m_per_s, double demand_N);
+
 /// traction_capacity at each speed, in the order given.
 [[nodiscard]] std::vector<TractionEnvelope> traction_capacity_over_speeds(const VehiclePlantParameters& p,
                                                                           const TractionLimits& limits,
