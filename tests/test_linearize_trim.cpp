@@ -200,6 +200,26 @@ TEST_CASE("solve_nonlinear: circle meets diagonal at (sqrt 2, sqrt 2)", "[newton
   }
 }
 
+TEST_CASE("solve_nonlinear: a residual whose round-off floor lies above the tolerance converges there", "[newton]") {
+  // r = ((1e4·z + 1e7) − (1e7 + 1e4)) + 5e-10: a stiff equation evaluated through terms of 1e7 N,
+  // whose round-off (ulp(1e7) = 1.86e-9) puts every value at k·1.86e-9 + 5e-10, so |r| ≥ 5e-10
+  // stays above the 1e-10 tolerance — as in a closed loop whose 6283 1/s motor pole multiplies
+  // the rounding. There no step decreases |r|, and the Newton step, ≈ 5e-10/1e4 = 5e-14, is
+  // round-off: z = 1 to within |r|/1e4 is the answer, not a failure.
+  const auto stiff = [](VectorConstRef z, VectorRef r) { r(0) = ((1e4 * z(0) + 1e7) - (1e7 + 1e4)) + 5e-10; };
+  const NewtonResult result = aero::solve_nonlinear(stiff, Vector{{1.5}});
+  INFO(result.message);
+  CHECK(result.converged);
+  CHECK_THAT(result.message, Contains("round-off floor"));
+  CHECK(result.residual > 1e-10);
+  CHECK_THAT(result.z(0), WithinAbs(1.0, 1e-12));
+  // The same floor on an equation of unit stiffness: the step there (5e-10) is no round-off of z.
+  const auto soft = [](VectorConstRef z, VectorRef r) { r(0) = ((z(0) + 1e7) - (1e7 + 1.0)) + 5e-10; };
+  const NewtonResult failed = aero::solve_nonlinear(soft, Vector{{1.5}});
+  CHECK_FALSE(failed.converged);
+  CHECK_THAT(failed.message, Contains("line search failed"));
+}
+
 TEST_CASE("solve_nonlinear reports unsolvable and singular problems without throwing", "[newton]") {
   SECTION("rank-deficient linear system: x + y = 1 written twice") {
     const auto residual = [](VectorConstRef z, VectorRef r) {

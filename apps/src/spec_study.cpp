@@ -254,13 +254,18 @@ void SpecStudyCommand::add_to(CLI::App& study) {
   cmd_ = study.add_subcommand("spec", "the report's specification (issue 15) on the nonlinear plant over the envelope: "
                                       "spec.csv, spec.json, spec.png");
   config_.add_to(cmd_);
-  cmd_->add_option("--speeds", options_.speeds_m_per_s, "constant speeds [m/s]")->delimiter(',')->capture_default_str();
+  cmd_->add_option("--speeds", options_.speeds_m_per_s, "constant speeds [m/s]")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd_->add_option("--fractions", options_.fractions, "demand steps as fractions of the capacity (besides 1 N)")
       ->delimiter(',')
+      ->check(CLI::Range(0.0, 1.0).description("in (0, 1]") & CLI::PositiveNumber)
       ->capture_default_str();
   cmd_->add_option("--braking-demands", options_.braking_demands_N,
-                   "demands [N] under the braking profile from the configured speed")
+                   "demands [N] under the braking profile from --braking-from")
       ->delimiter(',')
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd_->add_option("--braking-from", options_.braking_from_m_per_s, "speed the braking runs start from [m/s]")
       ->check(CLI::PositiveNumber)

@@ -19,6 +19,10 @@ using Index = Eigen::Index;
 constexpr double kDifferenceStep = 6.0554544523933395e-06;
 /// Halvings of the Newton step before the line search gives up (step scaled by 2⁻³⁰ ≈ 1e-9).
 constexpr int kMaxHalvings = 30;
+/// A Newton step no line search can use and smaller than this relative to ‖z‖∞ is round-off: the
+/// residual's floor (ε times the largest terms of a stiff right-hand side, e.g. 1e-10 against a
+/// tolerance of 1e-10 for a motor-current equation with a 6283 1/s pole) has been reached.
+constexpr double kRoundoffStep = 1e-12;
 
 double inf_norm(const Vector& v) { return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>(); }
 
@@ -118,10 +122,15 @@ NewtonResult solve_nonlinear(const std::function<void(VectorConstRef z, VectorRe
         break;
       }
     }
+    if (!accepted && step_inf <= kRoundoffStep * std::max(1.0, z.lpNorm<Eigen::Infinity>())) {
+      return finish(true, fmt::format("converged: the residual is at its round-off floor (|r| = {:.3g}, Newton step "
+                                      "{:.3g}) after {}",
+                                      r_inf, step_inf, iterations_text(iteration)));
+    }
     if (!accepted) {
       return finish(false, fmt::format("line search failed at iteration {}: |r|2 did not decrease in {} halvings of "
-                                       "the Newton step (|r| = {:.3g})",
-                                       iteration, kMaxHalvings, r_inf));
+                                       "the Newton step (|r| = {:.3g}, |step| = {:.3g}, |z| = {:.3g})",
+                                       iteration, kMaxHalvings, r_inf, step_inf, z.lpNorm<Eigen::Infinity>()));
     }
     z = z_trial;
     r = r_trial;

@@ -261,6 +261,8 @@ aero_cli_case(spec_seed_40 ARGS study spec -c ${PROJECT_SOURCE_DIR}/configs/high
   --fractions 0.25 --braking-demands 1 -o ${out_root}/spec_seed EXIT 0
   MATCH "constant +40 +1 +3% .*FAIL: settling steady-state error.*0 of 3 points meet the specification"
   OUTDIR spec_seed FILES spec.csv spec.json spec.png)
+aero_cli_case(spec_zero_braking_demand ARGS study spec --braking-demands 1,0 -o ${out_root}/spec_zero_braking EXIT 2
+  MATCH "--braking-demands: .*0" OUTDIR spec_zero_braking)
 aero_cli_case(spec_open_loop ARGS study spec --set controller.type=none -o ${out_root}/spec_open EXIT 2
   MATCH "the specification is for a closed loop" OUTDIR spec_open)
 # A demand beyond the capacity (32.23 N at 40 m/s on the high-fidelity car) is flagged with the
