@@ -145,6 +145,22 @@ TEST_CASE("the input gain table: linear between its points, held beyond, and ref
   CHECK_THROWS_WITH(make_setup(c), Catch::Contains("several rows need controller.type = \"scheduled\""));
 }
 
+TEST_CASE("design_controller applies the decay rates: every regulator and observer pole left of -a", "[design]") {
+  const Config base = load_config(kHighFidelity, {});
+  DesignTuning t;
+  t.regulator_decay_per_s = 10.0;
+  t.observer_decay_per_s = 2.0;
+  const ControllerDesign d = design_controller(base, t);
+  CHECK(d.tuning.regulator_decay_per_s == 10.0);
+  for (const auto& p : d.design.regulator.closed_loop_poles) CHECK(p.real() < -10.0);
+  for (const auto& p : d.design.observer_poles) CHECK(p.real() < -2.0);
+  // Without them the observer keeps a pole near the body mode's, −0.47 ± 13.2j 1/s at 40 m/s.
+  const ControllerDesign plain = design_controller(base, DesignTuning{});
+  double slowest = -1e300;
+  for (const auto& p : plain.design.observer_poles) slowest = std::max(slowest, p.real());
+  CHECK(slowest > -1.0);
+}
+
 TEST_CASE("the input gain table on (demand, speed): linear in r along each row, linear in v between rows",
           "[design]") {
   // Rows at 20 and 40 m/s; by hand: at r = 5, k = 1.5 on the first row and 1.25 on the second.

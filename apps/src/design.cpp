@@ -65,6 +65,7 @@ ControllerDesign design_controller(const Config& config, const DesignTuning& tun
                                    const std::optional<StateSpace>& filter) {
   ControllerDesign d;
   d.speed_m_per_s = config.plant.base.speed_m_per_s;
+  d.tuning = tuning;
   d.plant = traction_plant(config);
   d.dc_gain_N_per_N_m = std::abs(d.plant.dc_gain()(0, 0));
   const models::FlapAuthority authority = models::flap_authority(config.plant, config.plant.base.trim_angle_rad);
@@ -219,6 +220,56 @@ std::vector<GainTable> gain_tables(const std::vector<ControllerDesign>& designs,
   return out;
 }
 
+const std::vector<TuningKnob>& tuning_knobs() {
+  static const std::vector<TuningKnob> knobs{
+      {"--integral-bandwidth", "integral_bandwidth_rad_per_s", &DesignTuning::integral_bandwidth_rad_per_s,
+       "omega_i [rad/s]: bandwidth of the integral action, q_i = (omega_i/G0)^2", false},
+      {"--output-weight", "output_weight", &DesignTuning::output_weight,
+       "w_y [-]: weight on the traction deviation, q_y = (w_y/G0)^2", true},
+      {"--rate-weight", "rate_weight_N_m_s_per_rad", &DesignTuning::rate_weight_N_m_s_per_rad,
+       "w_a [N*m*s/rad]: weight on the flap rate, as torque per rad/s (damps the flap mode)", true},
+      {"--body-rate-weight", "body_rate_weight_N_m_s_per_m", &DesignTuning::body_rate_weight_N_m_s_per_m,
+       "w_b [N*m*s/m]: weight on the body's vertical velocity, as torque per m/s (damps the body mode; deflecting "
+       "tyre only)",
+       true},
+      {"--recovery", "recovery", &DesignTuning::recovery,
+       "beta [-]: input disturbance against measurement noise of the Kalman filter (large: faster observer, the "
+       "full-state loop's margins recovered)",
+       false},
+      {"--state-noise", "state_noise", &DesignTuning::state_noise,
+       "sigma_x^2 [-]: white noise on every (balanced) plant state, relative to the input disturbance: damps the "
+       "observer's error on modes the input barely excites",
+       false},
+      {"--regulator-decay", "regulator_decay_per_s", &DesignTuning::regulator_decay_per_s,
+       "a_r [1/s]: every pole of the full-state loop to the left of -a_r (prescribed degree of stability)", true},
+      {"--observer-decay", "observer_decay_per_s", &DesignTuning::observer_decay_per_s,
+       "a_o [1/s]: every observer-error pole to the left of -a_o (prescribed degree of stability; a plant off the "
+       "design point rings at slow observer poles)",
+       true},
+  };
+  return knobs;
+}
+
+DesignTuning DesignCommand::tuning_at(std::size_t i, std::size_t n) const {
+  DesignTuning t = tuning_;
+  for (std::size_t k = 0; k < tuning_knobs().size(); ++k) {
+    const std::vector<double>& v = knob_values_.empty() ? std::vector<double>{} : knob_values_[k];
+    if (v.empty()) continue;
+    if (v.size() != 1 && v.size() != n) {
+      throw ConfigError(fmt::format("design: {} has {} values for {} design speed{}: give one, or one per speed",
+                                    tuning_knobs()[k].option, v.size(), n, n == 1 ? "" : "s"));
+    }
+    t.*tuning_knobs()[k].field = v.size() == 1 ? v.front() : v[i];
+  }
+  return t;
+}
+
+nlohmann::json tuning_json(const DesignTuning& t) {
+  nlohmann::json j;
+  for (const TuningKnob& knob : tuning_knobs()) j[knob.json_name] = t.*knob.field;
+  return j;
+}
+
 void DesignCommand::add_to(CLI::App& app) {
   cmd_ = app.add_subcommand("design", "a controller for the configured plant from its linearisation (LQI + Kalman "
                                       "observer), written as DIR/controller.toml for a later -c");
@@ -226,41 +277,14 @@ void DesignCommand::add_to(CLI::App& app) {
   cmd_->add_option("--method", method_, "design method: lqi (integral action + observer)")
       ->check(CLI::IsMember({"lqi"}))
       ->capture_default_str();
-  cmd_->add_option("--integral-bandwidth", tuning_.integral_bandwidth_rad_per_s,
-                   "omega_i [rad/s]: bandwidth of the integral action, q_i = (omega_i/G0)^2")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd_->add_option("--output-weight", tuning_.output_weight, "w_y [-]: weight on the traction deviation, q_y = (w_y/G0)^2")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd_->add_option("--rate-weight", tuning_.rate_weight_N_m_s_per_rad,
-                   "w_a [N*m*s/rad]: weight on the flap rate, as torque per rad/s (damps the flap mode)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd_->add_option("--body-rate-weight", tuning_.body_rate_weight_N_m_s_per_m,
-                   "w_b [N*m*s/m]: weight on the body's vertical velocity, as torque per m/s (damps the body mode; "
-                   "deflecting tyre only)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd_->add_option("--recovery", tuning_.recovery,
-                   "beta [-]: input disturbance against measurement noise of the Kalman filter (large: faster "
-                   "observer, the full-state loop's margins recovered)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd_->add_option("--state-noise", tuning_.state_noise,
-                   "sigma_x^2 [-]: white noise on every (balanced) plant state, relative to the input disturbance: "
-                   "damps the observer's error on modes the input barely excites")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd_->add_option("--observer-decay", tuning_.observer_decay_per_s,
-                   "a_o [1/s]: every observer-error pole to the left of -a_o (prescribed degree of stability; a "
-                   "plant off the design point rings at slow observer poles)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd_->add_option("--regulator-decay", tuning_.regulator_decay_per_s,
-                   "a_r [1/s]: every pole of the full-state loop to the left of -a_r (prescribed degree of stability)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  knob_values_.assign(tuning_knobs().size(), {});
+  for (std::size_t k = 0; k < tuning_knobs().size(); ++k) {
+    const TuningKnob& knob = tuning_knobs()[k];
+    cmd_->add_option(knob.option, knob_values_[k], std::string(knob.help) + " (one value, or one per --speeds entry)")
+        ->delimiter(',')
+        ->check(knob.zero_allowed ? CLI::Validator(CLI::NonNegativeNumber) : CLI::Validator(CLI::PositiveNumber))
+        ->default_str(fmt::format("{}", DesignTuning{}.*knob.field));
+  }
   cmd_->add_option("--notch-damping", tuning_.notch_max_damping,
                    "reference shaping: notch the demand at plant modes with damping below this (0 = none)")
       ->check(CLI::NonNegativeNumber)
@@ -317,36 +341,34 @@ int DesignCommand::run() const {
   const std::optional<StateSpace> filter = reference_filter(reference_plant, tuning_);
   std::vector<ControllerDesign> designs;
   if (speeds_.empty()) {
-    designs.push_back(design_controller(config, tuning_, Vector(), filter));
+    designs.push_back(design_controller(config, tuning_at(0, 1), Vector(), filter));
   } else {
     // One set of state coordinates and one reference filter for every point (those at the
     // configured speed), so the schedule's matrices can be interpolated.
     const Vector scaling = balancing_scaling(reference_plant);
-    for (const double v : speeds_) {
+    for (std::size_t i = 0; i < speeds_.size(); ++i) {
       Config at = config;
-      at.plant.base.speed_m_per_s = v;
+      at.plant.base.speed_m_per_s = speeds_[i];
       validate_config(at);
-      designs.push_back(design_controller(at, tuning_, scaling, filter));
+      designs.push_back(design_controller(at, tuning_at(i, speeds_.size()), scaling, filter));
     }
   }
   std::string provenance = "activeaero design --method " + method_;
   for (const auto& f : config_.files) provenance += " -c " + f;
   for (const auto& a : config_.assignments) provenance += " --set " + a;
   if (!speeds_.empty()) provenance += " --speeds " + fmt::format("{}", fmt::join(speeds_, ","));
+  for (std::size_t k = 0; k < tuning_knobs().size(); ++k) {
+    if (!knob_values_[k].empty()) provenance += fmt::format(" {} {}", tuning_knobs()[k].option, fmt::join(knob_values_[k], ","));
+  }
+  if (tuning_.notch_max_damping > 0.0) provenance += fmt::format(" --notch-damping {}", tuning_.notch_max_damping);
+  if (!tuning_.gain_compensation) provenance += " --no-gain-compensation";
+  if (!tuning_.two_degrees_of_freedom) provenance += " --one-dof";
   const std::string fragment = controller_toml(designs, provenance, tuning_.gain_compensation ? gain_tables(designs, config) : std::vector<GainTable>{});
   const Config designed = with_controller(config, fragment);
 
   nlohmann::json j;
   j["method"] = method_;
-  j["tuning"] = {{"integral_bandwidth_rad_per_s", tuning_.integral_bandwidth_rad_per_s},
-                 {"output_weight", tuning_.output_weight},
-                 {"rate_weight_N_m_s_per_rad", tuning_.rate_weight_N_m_s_per_rad},
-                 {"body_rate_weight_N_m_s_per_m", tuning_.body_rate_weight_N_m_s_per_m},
-                 {"recovery", tuning_.recovery},
-                 {"state_noise", tuning_.state_noise},
-                 {"regulator_decay_per_s", tuning_.regulator_decay_per_s},
-                 {"observer_decay_per_s", tuning_.observer_decay_per_s},
-                 {"two_degrees_of_freedom", tuning_.two_degrees_of_freedom},
+  j["tuning"] = {{"two_degrees_of_freedom", tuning_.two_degrees_of_freedom},
                  {"notch_max_damping", tuning_.notch_max_damping},
                  {"gain_compensation", tuning_.gain_compensation}};
   j["points"] = nlohmann::json::array();
@@ -354,6 +376,7 @@ int DesignCommand::run() const {
     Config at = designed;
     at.plant.base.speed_m_per_s = d.speed_m_per_s;  // a schedule is analysed at its own design speed
     j["points"].push_back(point_json(d, analyze_loop(at)));
+    j["points"].back()["tuning"] = tuning_json(d.tuning);
   }
   OutputFileSet files(out_dir_);
   files.write("controller.toml", fragment);
@@ -363,10 +386,7 @@ int DesignCommand::run() const {
     std::cout << j.dump(2) << '\n';
     return 0;
   }
-  std::cout << fmt::format("LQI design ({}): omega_i = {} rad/s, w_y = {}, w_a = {} N*m*s/rad, beta = {}, sigma_x^2 = {}\n",
-                           tuning_.two_degrees_of_freedom ? "2-DOF" : "1-DOF", tuning_.integral_bandwidth_rad_per_s,
-                           tuning_.output_weight, tuning_.rate_weight_N_m_s_per_rad, tuning_.recovery,
-                           tuning_.state_noise);
+  std::cout << fmt::format("LQI design ({}), {}\n", tuning_.two_degrees_of_freedom ? "2-DOF" : "1-DOF", provenance);
   for (const nlohmann::json& p : j["points"]) std::cout << point_text(p);
   std::cout << fmt::format("wrote {0}/controller.toml, {0}/design.json\n", out_dir_);
   return 0;

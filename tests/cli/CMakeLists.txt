@@ -252,6 +252,10 @@ aero_cli_case(design_no_authority ARGS design --set aero.model=stall -o ${out_ro
   MATCH "design: the flap has no authority at aero.trim_angle_rad = 0.785398" OUTDIR design_no_authority)
 aero_cli_case(design_bad_speed ARGS design -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml --speeds 20,-5
   -o ${out_root}/design_bad_speed EXIT 2 MATCH "vehicle.speed_m_per_s = -5" OUTDIR design_bad_speed)
+aero_cli_case(design_knob_per_speed_mismatch ARGS design -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml
+  --speeds 20,30 --regulator-decay 1,2,3 -o ${out_root}/design_knob_mismatch EXIT 2
+  MATCH "design: --regulator-decay has 3 values for 2 design speeds: give one, or one per speed"
+  OUTDIR design_knob_mismatch)
 aero_cli_case(state_space_mismatch ARGS simulate --set controller.type=state-space "--set" "controller.ss_a=[[-1.0]]"
   "--set" "controller.ss_b=[[1.0], [2.0]]" "--set" "controller.ss_c=[[1.0]]" -o ${out_root}/ss_mismatch EXIT 2
   MATCH "controller: B is 2x1, expected 1x1" OUTDIR ss_mismatch)

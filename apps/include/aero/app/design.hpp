@@ -63,6 +63,7 @@ struct ControllerDesign {
   double speed_m_per_s{0.0};
   double dc_gain_N_per_N_m{0.0};  ///< G0.
   StateSpace plant;               ///< τ̃ → ΔF_f at the trim point.
+  DesignTuning tuning;            ///< The knobs this point was designed with.
   LqiWeights weights;
   LqiDesign design;   ///< design.controller includes the reference filter.
 };
@@ -93,14 +94,30 @@ struct ControllerDesign {
 [[nodiscard]] std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
                                           const std::vector<GainTable>& gain_tables = {});
 
-/// The `design` subcommand.
+/// One numeric knob of DesignTuning as the command line names it.
+struct TuningKnob {
+  const char* option;            ///< e.g. "--regulator-decay".
+  const char* json_name;         ///< Its name in design.json, with its unit.
+  double DesignTuning::*field;
+  const char* help;
+  bool zero_allowed;             ///< ≥ 0 (true) or > 0.
+};
+/// Every numeric knob, in the order `design --help` lists them.
+[[nodiscard]] const std::vector<TuningKnob>& tuning_knobs();
+
+/// The `design` subcommand. Each numeric knob takes one value for every design speed, or one
+/// value per speed of --speeds (e.g. --regulator-decay 13.5,13.5,13.5,8,4).
 class DesignCommand : public ConfiguredCommand {
  public:
   void add_to(CLI::App& app);
   int run() const;
 
  private:
-  DesignTuning tuning_;
+  /// The tuning of design point i of n (ConfigError when a knob has neither 1 nor n values).
+  [[nodiscard]] DesignTuning tuning_at(std::size_t i, std::size_t n) const;
+
+  DesignTuning tuning_;                          ///< Defaults and the flags (shared by every point).
+  std::vector<std::vector<double>> knob_values_;  ///< Per tuning_knobs() entry: given values (empty = default).
   std::string method_{"lqi"};
   std::vector<double> speeds_;  ///< Empty: one design at the configured speed; else a schedule.
   std::string out_dir_{"out/design"};
