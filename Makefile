@@ -34,7 +34,7 @@ run: build
 	@./build/bin/activeaero trim
 	@./build/bin/activeaero linearize
 	@./build/bin/activeaero simulate -o $(OUT)
-	@./build/bin/activeaero design -c configs/high-fidelity.toml --speeds 20,30,40,50,60 -o $(OUT)/design
+	@./build/bin/activeaero design -c configs/high-fidelity.toml $(shell cat configs/high-fidelity-design.args) -o $(OUT)/design
 	@./build/bin/activeaero study spec -c configs/high-fidelity.toml -o $(OUT)/spec-seed
 	@./build/bin/activeaero study spec -c configs/high-fidelity.toml -c $(OUT)/design/controller.toml -o $(OUT)/spec-designed
 

@@ -7,9 +7,15 @@
 #include "aero/app/spec_study.hpp"
 #include "aero/core/closed_loop.hpp"
 
+#include <CLI/CLI.hpp>
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
 #include <string>
 
 using namespace aero::app;
@@ -155,7 +161,9 @@ TEST_CASE("design_controller applies the decay rates: every regulator and observ
   for (const auto& p : d.design.regulator.closed_loop_poles) CHECK(p.real() < -10.0);
   for (const auto& p : d.design.observer_poles) CHECK(p.real() < -2.0);
   // Without them the observer keeps a pole near the body mode's, −0.47 ± 13.2j 1/s at 40 m/s.
-  const ControllerDesign plain = design_controller(base, DesignTuning{});
+  DesignTuning no_decay;
+  no_decay.regulator_decay_per_s = no_decay.observer_decay_per_s = 0.0;
+  const ControllerDesign plain = design_controller(base, no_decay);
   double slowest = -1e300;
   for (const auto& p : plain.design.observer_poles) slowest = std::max(slowest, p.real());
   CHECK(slowest > -1.0);
@@ -190,4 +198,60 @@ TEST_CASE("the design's input gain table undoes the DC gain's fall toward the li
   const double g_trim = make_linearization_report(base).transfer_function.dc_gain();
   const double g_at = make_linearization_report(at).transfer_function.dc_gain();
   CHECK(t.gain[3] == Approx(g_trim / g_at).epsilon(1e-6));
+}
+
+TEST_CASE("the tuned schedule (configs/high-fidelity-design.args) meets the specification across the envelope",
+          "[design][envelope]") {
+  // The design `make run` makes, through the command line itself, then the specification judged on
+  // the nonlinear car (rise, settling, steady-state error, stops, current, margins at the trim and
+  // at the operating point) at a representative set of envelope points: the slowest and fastest
+  // speed, one between design speeds of different tuning, each demand size.
+  std::ifstream in(std::string(AERO_SOURCE_DIR) + "/configs/high-fidelity-design.args");
+  std::stringstream knobs;
+  knobs << in.rdbuf();
+  REQUIRE_FALSE(knobs.str().empty());
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "aero_test_design_envelope";
+  std::filesystem::remove_all(dir);
+  CLI::App app;
+  DesignCommand design;
+  design.add_to(app);
+  std::string line = "design -c " + kHighFidelity + " " + knobs.str() + " -o " + dir.string();
+  line.erase(std::remove(line.begin(), line.end(), '\n'), line.end());
+  app.parse(line, false);
+  std::cout.setstate(std::ios::failbit);  // its report
+  const int code = design.run();
+  std::cout.clear();
+  REQUIRE(code == 0);
+  std::ifstream fragment_file(dir / "controller.toml");
+  std::stringstream fragment;
+  fragment << fragment_file.rdbuf();
+  const Config designed = with_fragment(load_config(kHighFidelity, {}), fragment.str());
+  CHECK(designed.controller.type == aero::ControllerType::kScheduled);
+
+  SpecStudyOptions options;
+  options.braking_demands_N = {};
+  const Specification spec;
+  int checked = 0;
+  for (const SpecPoint& p : spec_points(designed, options)) {
+    const double fraction = p.demand_N / p.capacity_N;
+    const bool wanted = (p.speed_m_per_s == 20.0 && fraction == 0.5) || (p.speed_m_per_s == 35.0 && fraction == 0.5) ||
+                        (p.speed_m_per_s == 40.0 && p.demand_N == 1.0) ||
+                        (p.speed_m_per_s == 50.0 && fraction == 0.25) || (p.speed_m_per_s == 60.0 && fraction == 0.5);
+    if (!wanted) continue;
+    CAPTURE(p.speed_m_per_s, p.demand_N);
+    const SpecOutcome o = run_spec_point(designed, p, spec);
+    INFO(o.error);
+    std::string failures;
+    for (const auto& f : o.failures) failures += f + " ";
+    INFO(failures);
+    CHECK(o.pass());
+    CHECK(o.rise_time_s <= spec.rise_time_max_s);
+    CHECK(o.settling_time_s <= spec.settling_time_max_s);
+    CHECK(o.steady_error_pct >= 0.0);
+    CHECK(o.gain_margin_op_dB >= spec.gain_margin_min_dB);
+    CHECK(o.phase_margin_op_deg >= spec.phase_margin_min_deg);
+    ++checked;
+  }
+  CHECK(checked == 5);
+  std::filesystem::remove_all(dir);
 }

@@ -246,7 +246,7 @@ aero_cli_case(analyze_open_loop ARGS analyze --set controller.type=none -o ${out
 
 # Issue 15: design writes its fragment and report; bad input is refused with nothing left behind.
 aero_cli_case(design_high_fidelity ARGS design -c ${PROJECT_SOURCE_DIR}/configs/high-fidelity.toml -o ${out_root}/design
-  EXIT 0 MATCH "v = +40 m/s +G0 = 5\\.81 +GM = +8\\.32 dB +PM = +66\\.1 deg.*wrote .*controller\\.toml"
+  EXIT 0 MATCH "v = +40 m/s +G0 = 5\\.81 +GM = +8\\.19 dB +PM = +47\\.4 deg.*wrote .*controller\\.toml"
   OUTDIR design FILES controller.toml design.json)
 aero_cli_case(design_no_authority ARGS design --set aero.model=stall -o ${out_root}/design_no_authority EXIT 2
   MATCH "design: the flap has no authority at aero.trim_angle_rad = 0.785398" OUTDIR design_no_authority)

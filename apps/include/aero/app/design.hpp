@@ -24,23 +24,29 @@
 
 namespace aero::app {
 
-/// Defaults: the best of a search on configs/high-fidelity.toml scheduled at 20…60 m/s (issue 15's
-/// session of 2026-12-22; README, "Designing a controller"): margins ≥ 6 dB / 40° at every design
-/// speed, the 1 N steps meeting the specification from 30 m/s up.
+/// Defaults: the best uniform tuning of a random search (≈ 1 300 designs, each judged by `study
+/// spec` on configs/high-fidelity.toml scheduled at 20…60 m/s, margins at the trim and at the
+/// operating point; README, "Designing a controller"): 10 of the 15 constant-speed points at
+/// 20…60 m/s pass with these at every speed; configs/high-fidelity-design.args sets seven of them
+/// per speed on a 5 m/s grid and passes all 27 constant-speed points there.
 struct DesignTuning {
-  double integral_bandwidth_rad_per_s{16.0};  ///< ω_i [rad/s].
-  double output_weight{2.0};                 ///< w_y [-].
-  double rate_weight_N_m_s_per_rad{0.0};     ///< w_a: the flap rate α' weighted as torque, Q_x = w_a² on α' [N·m·s/rad].
-  double body_rate_weight_N_m_s_per_m{0.0};  ///< w_b: the body's vertical velocity weighted as torque [N·m·s/m].
-  double recovery{0.1};                      ///< β [-].
-  double state_noise{1e-9};                  ///< σ_x² relative (LqiWeights::state_noise) [-].
-  double regulator_decay_per_s{0.0};         ///< LqiWeights::regulator_decay_per_s [1/s].
-  double observer_decay_per_s{0.0};          ///< LqiWeights::observer_decay_per_s [1/s].
+  double integral_bandwidth_rad_per_s{29.1};  ///< ω_i [rad/s].
+  double output_weight{2.7};                  ///< w_y [-].
+  double rate_weight_N_m_s_per_rad{0.782};    ///< w_a: the flap rate α' weighted as torque, Q_x = w_a² on α' [N·m·s/rad].
+  double body_rate_weight_N_m_s_per_m{1.89};  ///< w_b: the body's vertical velocity weighted as torque [N·m·s/m].
+  double recovery{0.0601};                    ///< β [-].
+  double state_noise{1e-9};                   ///< σ_x² relative (LqiWeights::state_noise) [-].
+  /// LqiWeights::regulator_decay_per_s [1/s]: the search's largest lever — the flap and body modes
+  /// pushed left of −13.5 1/s settle the large steps within 1 s.
+  double regulator_decay_per_s{13.5};
+  /// LqiWeights::observer_decay_per_s [1/s]: without it the Kalman filter keeps poles near the
+  /// flap and body modes (−0.9 ± 7.8j, −0.5 ± 13.2j 1/s at 40 m/s) and the nonlinear car rings
+  /// at them for seconds.
+  double observer_decay_per_s{1.14};
   bool two_degrees_of_freedom{true};
   /// Reference shaping: notches at the plant's modes with ζ below this in [1, 100] rad/s
-  /// (mode_notch_filter; the body mode, ζ 0.02 at 13.2 rad/s on the high-fidelity car); 0 = none
-  /// (default: the notch's lag cost more rise time than its ringing cost settling in that search).
-  double notch_max_damping{0.0};
+  /// (mode_notch_filter; the body mode, ζ 0.02 at 13.2 rad/s on the high-fidelity car); 0 = none.
+  double notch_max_damping{0.05};
   /// Input-gain compensation on the flap angle (input_gain_table); false = none.
   bool gain_compensation{true};
 };

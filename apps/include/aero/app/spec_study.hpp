@@ -70,7 +70,7 @@ struct SpecOutcome {
 };
 
 struct SpecStudyOptions {
-  std::vector<double> speeds_m_per_s{20, 30, 40, 50, 60};
+  std::vector<double> speeds_m_per_s{20, 25, 30, 35, 40, 45, 50, 55, 60};
   std::vector<double> fractions{0.25, 0.5};       ///< Of the capacity, besides the 1 N step.
   std::vector<double> braking_demands_N{1.0, 5.0};
   double braking_from_m_per_s{60.0};  ///< The issue's braking profile starts from 60 m/s.
