@@ -142,10 +142,12 @@ std::vector<Descriptor> controller_keys() {
                                "0 = none",
                                "MATLAB's c2d default: no prewarp", AERO_FIELD(controller.prewarp_rad_per_s)),
       matrix_parameter<Config>("controller.input_gain_demand_N", "N",
-                               "input-gain compensation: demands of the table (one row, increasing; [] = none)",
+                               "input-gain compensation: demands of the table, increasing along a row (one row, or one "
+                               "per controller.schedule_speeds_m_per_s entry; [] = none)",
                                ss_source, AERO_FIELD(controller.state_space.input_gain_demand)),
       matrix_parameter<Config>("controller.input_gain", "-",
-                               "input-gain compensation: k at each demand, the controller's output times k(r)",
+                               "input-gain compensation: k at each demand, the controller's output times k(r, v) (v: the "
+                               "measured speed, between the rows)",
                                ss_source, AERO_FIELD(controller.state_space.input_gain)),
   };
 }

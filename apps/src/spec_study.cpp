@@ -235,16 +235,17 @@ std::string plot_script(const std::filesystem::path& csv, const std::filesystem:
       "set terminal pngcairo noenhanced size 1000,650 font 'Sans,11'\nset output '{png}'\n"
       "set datafile separator ','\nset key outside right top\nset grid\n"
       "set title '{title}'\nset xlabel 'speed [m/s] (braking runs: the speed they start from)'\n"
-      "set ylabel 'demand / traction capacity at that speed [-]'\nset yrange [0:0.6]\nset xrange [15:65]\n"
-      "plot '{csv}' every ::1 using (strcol(1) eq \"constant\" && $14 == 1 ? $2 : 1/0):5 with points pt 7 ps 2 lc rgb '#1a9850' "
+      "set ylabel 'demand / traction capacity at that speed [-]'\nset yrange [0:0.75]\nset xrange [15:65]\n"
+      "plot '{csv}' every ::1 using (strcol(1) eq \"constant\" && $19 == 1 ? $2 : 1/0):5 with points pt 7 ps 2 lc rgb '#1a9850' "
       "title 'pass', \\\n"
-      "     '{csv}' every ::1 using (strcol(1) eq \"constant\" && $14 == 0 ? $2 : 1/0):5 with points pt 2 ps 2.5 lw 2 "
+      "     '{csv}' every ::1 using (strcol(1) eq \"constant\" && $19 == 0 ? $2 : 1/0):5 with points pt 2 ps 2.5 lw 2 "
       "lc rgb '#d73027' title 'fail', \\\n"
-      "     '{csv}' every ::1 using (strcol(1) eq \"braking\" && $14 == 1 ? $2 + 1.5 : 1/0):5 with points pt 9 ps 2 "
+      "     '{csv}' every ::1 using (strcol(1) eq \"braking\" && $19 == 1 ? $2 + 1.5 : 1/0):5 with points pt 9 ps 2 "
       "lc rgb '#1a9850' title 'braking: pass', \\\n"
-      "     '{csv}' every ::1 using (strcol(1) eq \"braking\" && $14 == 0 ? $2 + 1.5 : 1/0):5 with points pt 8 ps 2 lw 2 "
+      "     '{csv}' every ::1 using (strcol(1) eq \"braking\" && $19 == 0 ? $2 + 1.5 : 1/0):5 with points pt 8 ps 2 lw 2 "
       "lc rgb '#d73027' title 'braking: fail', \\\n"
-      "     '{csv}' every ::1 using (strcol(1) eq \"constant\" ? $2 : $2 + 1.5):($5 + 0.025):(stringcolumn(15)) with labels font ',8' notitle\n",
+      "     '{csv}' every ::1 using (strcol(1) eq \"constant\" ? $2 : $2 + 1.5):($5 + 0.02):(stringcolumn(20)) with labels rotate by 35 left "
+      "offset 0.3,0 font ',7' notitle\n",
       fmt::arg("png", png.string()), fmt::arg("csv", csv.string()), fmt::arg("title", title));
 }
 
