@@ -252,8 +252,8 @@ const std::vector<TuningKnob>& tuning_knobs() {
 
 DesignTuning DesignCommand::tuning_at(std::size_t i, std::size_t n) const {
   DesignTuning t = tuning_;
-  for (std::size_t k = 0; k < tuning_knobs().size(); ++k) {
-    const std::vector<double>& v = knob_values_.empty() ? std::vector<double>{} : knob_values_[k];
+  for (std::size_t k = 0; k < knob_values_.size(); ++k) {  // empty before add_to: every knob at its default
+    const std::vector<double>& v = knob_values_[k];
     if (v.empty()) continue;
     if (v.size() != 1 && v.size() != n) {
       throw ConfigError(fmt::format("design: {} has {} values for {} design speed{}: give one, or one per speed",
@@ -264,11 +264,15 @@ DesignTuning DesignCommand::tuning_at(std::size_t i, std::size_t n) const {
   return t;
 }
 
+namespace {
+
 nlohmann::json tuning_json(const DesignTuning& t) {
   nlohmann::json j;
   for (const TuningKnob& knob : tuning_knobs()) j[knob.json_name] = t.*knob.field;
   return j;
 }
+
+}  // namespace
 
 void DesignCommand::add_to(CLI::App& app) {
   cmd_ = app.add_subcommand("design", "a controller for the configured plant from its linearisation (LQI + Kalman "
@@ -335,35 +339,45 @@ std::string point_text(const nlohmann::json& p) {
 
 }  // namespace
 
-int DesignCommand::run() const {
-  const Config config = config_.load();
+std::vector<ControllerDesign> DesignCommand::designs(const Config& config) const {
   const StateSpace reference_plant = traction_plant(config);
   const std::optional<StateSpace> filter = reference_filter(reference_plant, tuning_);
-  std::vector<ControllerDesign> designs;
-  if (speeds_.empty()) {
-    designs.push_back(design_controller(config, tuning_at(0, 1), Vector(), filter));
-  } else {
-    // One set of state coordinates and one reference filter for every point (those at the
-    // configured speed), so the schedule's matrices can be interpolated.
-    const Vector scaling = balancing_scaling(reference_plant);
-    for (std::size_t i = 0; i < speeds_.size(); ++i) {
-      Config at = config;
-      at.plant.base.speed_m_per_s = speeds_[i];
-      validate_config(at);
-      designs.push_back(design_controller(at, tuning_at(i, speeds_.size()), scaling, filter));
-    }
+  if (speeds_.empty()) return {design_controller(config, tuning_at(0, 1), Vector(), filter)};
+  // One set of state coordinates and one reference filter for every point (those at the
+  // configured speed), so the schedule's matrices can be interpolated.
+  const Vector scaling = balancing_scaling(reference_plant);
+  std::vector<ControllerDesign> out;
+  for (std::size_t i = 0; i < speeds_.size(); ++i) {
+    Config at = config;
+    at.plant.base.speed_m_per_s = speeds_[i];
+    validate_config(at);
+    out.push_back(design_controller(at, tuning_at(i, speeds_.size()), scaling, filter));
   }
-  std::string provenance = "activeaero design --method " + method_;
-  for (const auto& f : config_.files) provenance += " -c " + f;
-  for (const auto& a : config_.assignments) provenance += " --set " + a;
-  if (!speeds_.empty()) provenance += " --speeds " + fmt::format("{}", fmt::join(speeds_, ","));
-  for (std::size_t k = 0; k < tuning_knobs().size(); ++k) {
-    if (!knob_values_[k].empty()) provenance += fmt::format(" {} {}", tuning_knobs()[k].option, fmt::join(knob_values_[k], ","));
+  return out;
+}
+
+std::string DesignCommand::provenance() const {
+  std::string out = "activeaero design --method " + method_;
+  for (const auto& f : config_.files) out += " -c " + f;
+  for (const auto& a : config_.assignments) out += " --set " + a;
+  if (!speeds_.empty()) out += fmt::format(" --speeds {}", fmt::join(speeds_, ","));
+  for (std::size_t k = 0; k < knob_values_.size(); ++k) {
+    if (!knob_values_[k].empty()) out += fmt::format(" {} {}", tuning_knobs()[k].option, fmt::join(knob_values_[k], ","));
   }
-  if (tuning_.notch_max_damping > 0.0) provenance += fmt::format(" --notch-damping {}", tuning_.notch_max_damping);
-  if (!tuning_.gain_compensation) provenance += " --no-gain-compensation";
-  if (!tuning_.two_degrees_of_freedom) provenance += " --one-dof";
-  const std::string fragment = controller_toml(designs, provenance, tuning_.gain_compensation ? gain_tables(designs, config) : std::vector<GainTable>{});
+  if (tuning_.notch_max_damping != DesignTuning{}.notch_max_damping) {
+    out += fmt::format(" --notch-damping {}", tuning_.notch_max_damping);
+  }
+  if (!tuning_.gain_compensation) out += " --no-gain-compensation";
+  if (!tuning_.two_degrees_of_freedom) out += " --one-dof";
+  return out;
+}
+
+int DesignCommand::run() const {
+  const Config config = config_.load();
+  const std::vector<ControllerDesign> designs = this->designs(config);
+  const std::string provenance = this->provenance();
+  const std::vector<GainTable> gains = tuning_.gain_compensation ? gain_tables(designs, config) : std::vector<GainTable>{};
+  const std::string fragment = controller_toml(designs, provenance, gains);
   const Config designed = with_controller(config, fragment);
 
   nlohmann::json j;

@@ -121,6 +121,10 @@ class DesignCommand : public ConfiguredCommand {
  private:
   /// The tuning of design point i of n (ConfigError when a knob has neither 1 nor n values).
   [[nodiscard]] DesignTuning tuning_at(std::size_t i, std::size_t n) const;
+  /// One design at the configured speed, or one per --speeds entry sharing coordinates and filter.
+  [[nodiscard]] std::vector<ControllerDesign> designs(const Config& config) const;
+  /// The command line that reproduces the design (written into controller.toml's header).
+  [[nodiscard]] std::string provenance() const;
 
   DesignTuning tuning_;                          ///< Defaults and the flags (shared by every point).
   std::vector<std::vector<double>> knob_values_;  ///< Per tuning_knobs() entry: given values (empty = default).
