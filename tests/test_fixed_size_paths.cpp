@@ -1,6 +1,7 @@
 // The fixed-size paths of the back ends (issue 11) against the exact solution and against their
 // general-size twins: CVODE's compiled dense LU (solvers/cvode/compiled_dense_solver.hpp, sizes
-// 1…12) and dopri5 on std::array states (sizes 8 and 11, explicit_steppers.cpp).
+// 1…12) and its fixed-length vector kernels (serial_kernels.hpp, lengths 1…12), and dopri5 on
+// std::array states (sizes 8 and 11, explicit_steppers.cpp).
 //
 // The problem: m identical damped rotations x' = A x, A = [[−σ, ω], [−ω, −σ]] per 2×2 block
 // (σ = 0.5 /s, ω = 10 rad/s), x(0) = (1, 0) per block, exactly
@@ -84,8 +85,9 @@ std::pair<IntegratorResult, IntegratorResult> both(const char* solver, int fixed
 
 }  // namespace
 
-TEST_CASE("CVODE's compiled dense LU and SUNLinSol_Dense both give the exact rotation", "[fixed-size][cvode]") {
-  // 4 blocks: 8 states, the compiled solver; 7 blocks: 14 states, beyond it, SUNDIALS' dense LU.
+TEST_CASE("CVODE's fixed-size LU and vector kernels and the general ones both give the exact rotation", "[fixed-size][cvode]") {
+  // 4 blocks: 8 states, the compiled solver and the fixed-length vector kernels; 7 blocks: 14
+  // states, beyond both, SUNDIALS' dense LU and the run-time-length kernels.
   const auto [compiled, general] = both("cvode-bdf", 4, 7);
   // The two LU implementations round differently: the Newton iterates agree to far below the
   // error test.
