@@ -414,6 +414,10 @@ class Driver {
   }
 
   void emit(double t, const State& z) {
+    if (!sys_.scaled()) {  // S = I: z is x, recorded without the copy through S z (x·1 = x exactly)
+      record_output(result_, options_, t, Eigen::Map<const Vector>(data_of(z), sys_.size()));
+      return;
+    }
     sys_.to_x(data_of(z), x_out_);
     record_output(result_, options_, t, x_out_);
   }

@@ -122,6 +122,8 @@ class OdeintSystem {
 
   /// x = S z.
   void to_x(const double* z, Vector& x) const { x = Eigen::Map<const Vector>(z, n_).cwiseProduct(scale_); }
+  /// Whether S ≠ I (per-state absolute tolerances); otherwise z is x.
+  [[nodiscard]] bool scaled() const { return scaled_; }
   /// z = S⁻¹ x.
   void to_z(VectorConstRef x, double* z) const { Eigen::Map<Vector>(z, n_) = x.cwiseQuotient(scale_); }
 
