@@ -46,12 +46,41 @@ class FixedFactorization final : public Factorization {
     return (lu_.matrixLU().diagonal().array() != 0.0).all();
   }
   void solve(const sunrealtype* b, sunrealtype* x) const override {
-    const Eigen::Matrix<double, N, 1> rhs = Eigen::Map<const Eigen::Matrix<double, N, 1>>(b);
-    Eigen::Map<Eigen::Matrix<double, N, 1>> out(x);
-    out = lu_.solve(rhs);
+    if constexpr (N > kEigenPanelWidth) {
+      substitute(b, x);
+    } else {
+      const Eigen::Matrix<double, N, 1> rhs = Eigen::Map<const Eigen::Matrix<double, N, 1>>(b);
+      Eigen::Map<Eigen::Matrix<double, N, 1>> out(x);
+      out = lu_.solve(rhs);
+    }
   }
 
  private:
+  /// Above this size Eigen 3.4's triangular solves, even at fixed size, run its blocked
+  /// run-time-size kernel (panels of 8 rows, the rest by a matrix–vector product): 1 640
+  /// instructions per solve at N = 11, the high-fidelity loop (callgrind), against 224 at N = 8.
+  static constexpr int kEigenPanelWidth = 8;
+
+  /// x = U⁻¹ L⁻¹ P b by column-oriented forward and back substitution at size N (x may be b):
+  /// the operations of Eigen's triangular solves within one panel, unrolled; beyond one panel
+  /// they round differently from Eigen's blocked ones (by a few ulps of x).
+  void substitute(const sunrealtype* b, sunrealtype* x) const {
+    const auto& row_of = lu_.permutationP().indices();  // (P b)[row_of[i]] = b[i]
+    double y[N];
+    for (int i = 0; i < N; ++i) y[row_of[i]] = b[i];
+    const Eigen::Matrix<double, N, N>& m = lu_.matrixLU();
+    for (int i = 0; i < N; ++i) {  // L y = P b, L unit lower triangular
+      const double yi = y[i];
+      for (int j = i + 1; j < N; ++j) y[j] -= m(j, i) * yi;
+    }
+    for (int i = N - 1; i >= 0; --i) {  // U x = y
+      y[i] /= m(i, i);
+      const double yi = y[i];
+      for (int j = 0; j < i; ++j) y[j] -= m(j, i) * yi;
+    }
+    for (int i = 0; i < N; ++i) x[i] = y[i];
+  }
+
   Eigen::PartialPivLU<Eigen::Matrix<double, N, N>> lu_;
 };
 
