@@ -199,7 +199,7 @@ def scaling(build):
         sizes = np.log([p[0] for p in points])
         times = np.log([p[1] for p in points])
         slope = float(np.polyfit(sizes, times, 1)[0])
-        label = "simulated time 3/30/300 s" if kind == "t_end" else "outputs 30k/3k/300 (0.1/1/10 ms)"
+        label = "simulated time 3/30/300 s" if kind == "t_end" else "outputs 300/3k/30k (10/1/0.1 ms)"  # sizes ascending, as the cells are sorted
         cells = ", ".join(f"{p[1]:.3g} {p[2]}" for p in sorted(points))
         print(f"  {solver:15s} {label:34s} p = {slope:.3f}   ({cells})")
         fits[f"{solver}/{kind}"] = slope
