@@ -23,6 +23,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(fmt REQUIRED)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 find_package(SLICOT REQUIRED)  # cmake/FindSLICOT.cmake: Debian's libslicot-dev, the Riccati solver (core/lqr)
+include(AeroUnity)  # AERO_UNITY_BUILD, aero_unity_build()
 
 # Warnings and sanitizers live in one INTERFACE target that every project target links.
 add_library(aero_build_flags INTERFACE)

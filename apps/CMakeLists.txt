@@ -33,3 +33,5 @@ target_link_libraries(aero_app
 
 add_executable(activeaero main.cpp)
 target_link_libraries(activeaero PRIVATE aero::app aero::build_flags)
+# Unity build: the 20 sources as two translation units of 10 (cmake/AeroUnity.cmake).
+aero_unity_build(aero_app 10)

@@ -25,3 +25,7 @@ add_library(aero_core
 add_library(aero::core ALIAS aero_core)
 target_include_directories(aero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(aero_core PUBLIC Eigen3::Eigen PRIVATE fmt::fmt SLICOT::SLICOT $<BUILD_INTERFACE:aero::build_flags>)
+# Unity build (cmake/AeroUnity.cmake): the 20 sources compile as two translation units of 10, so
+# Eigen's headers are parsed and its decompositions (EigenSolver, RealSchur, ...) instantiated twice
+# instead of in every source, and the two units keep both cores of a 2-core build busy.
+aero_unity_build(aero_core 10)

@@ -10,3 +10,5 @@ add_library(aero_models
 add_library(aero::models ALIAS aero_models)
 target_include_directories(aero_models PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(aero_models PUBLIC aero::core PRIVATE fmt::fmt Boost::headers $<BUILD_INTERFACE:aero::build_flags>)
+# Unity build: one translation unit (cmake/AeroUnity.cmake); it compiles beside aero_solvers.
+aero_unity_build(aero_models 6)

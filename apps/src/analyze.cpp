@@ -21,7 +21,7 @@ TransferFunction scaled_series(const TransferFunction& a, const TransferFunction
   return g.normalized();
 }
 
-nlohmann::json tf_json(const TransferFunction& g) {
+nlohmann::json tf_json_with_text(const TransferFunction& g) {
   return {{"num", g.num}, {"den", g.den}, {"text", transfer_function_text(g)}};
 }
 
@@ -132,8 +132,9 @@ nlohmann::json analysis_json(const LoopAnalysis& a) {
   const ConfiguredLoop& c = a.loop;
   nlohmann::json j;
   j["controller"] = {{"type", c.controller_type}, {"gain", c.gain}, {"prefilter", c.prefilter}, {"feedback_gain", c.feedback_gain}};
-  j["transfer_functions"] = {{"G", tf_json(c.plant)}, {"C", tf_json(c.controller)}, {"L", tf_json(c.loop)},
-                             {"S", tf_json(c.sensitivity)}, {"T", tf_json(c.closed_loop)}};
+  j["transfer_functions"] = {{"G", tf_json_with_text(c.plant)}, {"C", tf_json_with_text(c.controller)},
+                             {"L", tf_json_with_text(c.loop)}, {"S", tf_json_with_text(c.sensitivity)},
+                             {"T", tf_json_with_text(c.closed_loop)}};
   j["open_loop_poles"] = modes_json(c.loop.poles());
   j["closed_loop_poles"] = modes_json(c.closed_loop.poles());
   j["margins"] = margins_json(a.margins);

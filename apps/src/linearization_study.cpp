@@ -1,6 +1,7 @@
 // The linearisation-error study: points, the thread pool, the envelope and the self-checks.
 // Outputs are in linearization_study_output.cpp, the plots in linearization_study_plots.cpp.
 #include "aero/app/linearization_study.hpp"
+#include "source_helpers.hpp"
 
 #include "aero/app/parallel.hpp"
 
@@ -29,8 +30,6 @@
 
 namespace aero::app {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 constexpr std::pair<PointStatus, const char*> kStatusNames[] = {
     {PointStatus::kOk, "ok"},

@@ -6,6 +6,7 @@
 #include "aero/app/output_files.hpp"
 #include "aero/app/reports.hpp"
 #include "aero/app/study_journal.hpp"
+#include "source_helpers.hpp"
 #include "aero/core/integrator.hpp"
 
 #include <fmt/format.h>
@@ -25,8 +26,6 @@
 
 namespace aero::app {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// The stepinfo fields as columns: MATLAB's name, its unit in column names, the member.
 struct StepInfoColumn {

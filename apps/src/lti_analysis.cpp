@@ -1,4 +1,5 @@
 #include "aero/app/lti_analysis.hpp"
+#include "source_helpers.hpp"
 
 #include "aero/app/analyze.hpp"
 #include "aero/app/config.hpp"
@@ -24,8 +25,6 @@ namespace aero::app {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string polynomial_string(const Polynomial& p) {
   std::string out;

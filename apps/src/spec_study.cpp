@@ -1,4 +1,5 @@
 #include "aero/app/spec_study.hpp"
+#include "source_helpers.hpp"
 
 #include "aero/app/analyze.hpp"
 #include "aero/app/interrupt.hpp"
@@ -17,8 +18,6 @@
 
 namespace aero::app {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// |steady-state error| below this [%] is zero: the loop's equilibrium is found by Newton to
 /// ~1e-12 relative, so an integrating loop's error is rounding of that size (±1e-9 % seen), far

@@ -1,4 +1,5 @@
 #include "aero/app/study.hpp"
+#include "source_helpers.hpp"
 
 #include "aero/app/interrupt.hpp"
 #include "aero/app/output_files.hpp"
@@ -21,7 +22,6 @@ namespace aero::app {
 namespace {
 
 constexpr double kReferenceTolerance = 1e-12;  // rtol = atol of the tight reference and check runs
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Whether the back end `name` with `capabilities` takes `sp`, as its record says; `reason` is the
 /// message integrate() would refuse it with.
@@ -119,7 +119,7 @@ double median(std::vector<double> v) {
 
 nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-std::string csv_quote(const std::string& s) {
+std::string csv_always_quoted(const std::string& s) {
   std::string out = "\"";
   for (const char c : s) {
     if (c == '"') out += '"';
@@ -265,7 +265,7 @@ std::string work_precision_csv(const WorkPrecisionStudy& study) {
                          p.fixed_step_s > 0.0 ? fmt::format("{:.6e}", p.fixed_step_s) : std::string(),
                          p.ok ? "ok" : "failed", p.ok ? fmt::format("{:.6e}", p.error_N) : std::string(),
                          p.ok ? fmt::format("{:.6e}", p.wall_time_s) : std::string(), p.steps, p.rhs_evals,
-                         p.jacobian_evals, p.rejected_steps, csv_quote(p.failure));
+                         p.jacobian_evals, p.rejected_steps, csv_always_quoted(p.failure));
     }
   }
   return csv;

@@ -13,7 +13,7 @@
 namespace aero {
 namespace {
 
-void require(bool ok, const std::string& message) {
+void require_loop(bool ok, const std::string& message) {
   if (!ok) throw std::invalid_argument("closed loop: " + message);
 }
 
@@ -55,20 +55,20 @@ struct ControllerMatrices {
 void check_schedule(const LoopSpec& spec) {
   if (!spec.schedule) return;
   const ControllerSchedule& s = *spec.schedule;
-  require(!s.points.empty() && s.points.size() == s.controllers.size(),
-          fmt::format("the schedule has {} points and {} controllers", s.points.size(), s.controllers.size()));
-  require(s.input >= 0 && s.input < spec.plant->n_inputs(), fmt::format("schedule input {} is not a plant input", s.input));
-  require(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take a scheduled controller");
+  require_loop(!s.points.empty() && s.points.size() == s.controllers.size(),
+               fmt::format("the schedule has {} points and {} controllers", s.points.size(), s.controllers.size()));
+  require_loop(s.input >= 0 && s.input < spec.plant->n_inputs(), fmt::format("schedule input {} is not a plant input", s.input));
+  require_loop(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take a scheduled controller");
   for (std::size_t i = 0; i < s.points.size(); ++i) {
-    require(std::isfinite(s.points[i]) && (i == 0 || s.points[i] > s.points[i - 1]),
-            "the schedule's points must be finite and strictly increasing");
+    require_loop(std::isfinite(s.points[i]) && (i == 0 || s.points[i] > s.points[i - 1]),
+                 "the schedule's points must be finite and strictly increasing");
     const ControllerRealization& c = s.controllers[i];
     c.feedback.check_dimensions();
-    require(c.feedback.n_states() == s.controllers.front().feedback.n_states() && c.feedback.n_inputs() == 1 &&
-                c.feedback.n_outputs() == 1,
-            "every scheduled controller must be SISO with the same number of states");
-    require(c.reference_input.size() == 0 || c.reference_input.size() == c.feedback.n_states(),
-            "a scheduled controller's B_r must be empty or have one entry per state");
+    require_loop(c.feedback.n_states() == s.controllers.front().feedback.n_states() && c.feedback.n_inputs() == 1 &&
+                     c.feedback.n_outputs() == 1,
+                 "every scheduled controller must be SISO with the same number of states");
+    require_loop(c.reference_input.size() == 0 || c.reference_input.size() == c.feedback.n_states(),
+                 "a scheduled controller's B_r must be empty or have one entry per state");
   }
 }
 
@@ -87,13 +87,13 @@ StateSpace two_input(const ControllerMatrices& c) {
 void check_input_gain(const LoopSpec& spec) {
   if (!spec.input_gain) return;
   const InputGainTable& g = *spec.input_gain;
-  require(!g.points.empty() && g.points.size() == g.gains.size(),
-          fmt::format("the input gain table has {} points and {} gains", g.points.size(), g.gains.size()));
-  require(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take an input gain");
+  require_loop(!g.points.empty() && g.points.size() == g.gains.size(),
+               fmt::format("the input gain table has {} points and {} gains", g.points.size(), g.gains.size()));
+  require_loop(spec.anti_windup != AntiWindup::kBackCalculation, "back-calculation anti-windup cannot take an input gain");
   for (std::size_t i = 0; i < g.points.size(); ++i) {
-    require(std::isfinite(g.points[i]) && (i == 0 || g.points[i] > g.points[i - 1]),
-            "the input gain table's points must be finite and strictly increasing");
-    require(std::isfinite(g.gains[i]) && g.gains[i] > 0.0, "the input gains must be finite and > 0");
+    require_loop(std::isfinite(g.points[i]) && (i == 0 || g.points[i] > g.points[i - 1]),
+                 "the input gain table's points must be finite and strictly increasing");
+    require_loop(std::isfinite(g.gains[i]) && g.gains[i] > 0.0, "the input gains must be finite and > 0");
   }
 }
 
@@ -127,29 +127,29 @@ void interpolate(const ControllerSchedule& s, double value, ControllerMatrices& 
 }
 
 void check_spec(const LoopSpec& spec) {
-  require(static_cast<bool>(spec.plant), "no plant given");
+  require_loop(static_cast<bool>(spec.plant), "no plant given");
   const Plant& plant = *spec.plant;
-  require(plant.n_states() > 0, "the plant needs states");
-  require(spec.x_trim.size() == plant.n_states(),
-          fmt::format("x_trim has {} entries, the plant {} states", spec.x_trim.size(), plant.n_states()));
-  require(spec.u_trim.size() == plant.n_inputs(),
-          fmt::format("u_trim has {} entries, the plant {} inputs", spec.u_trim.size(), plant.n_inputs()));
-  require(spec.control_input >= 0 && spec.control_input < plant.n_inputs(),
-          fmt::format("control input {} is not one of the plant's {} inputs", spec.control_input, plant.n_inputs()));
-  require(spec.measured_output >= 0 && spec.measured_output < plant.n_outputs(),
-          fmt::format("measured output {} is not one of the plant's {} outputs", spec.measured_output,
-                      plant.n_outputs()));
+  require_loop(plant.n_states() > 0, "the plant needs states");
+  require_loop(spec.x_trim.size() == plant.n_states(),
+               fmt::format("x_trim has {} entries, the plant {} states", spec.x_trim.size(), plant.n_states()));
+  require_loop(spec.u_trim.size() == plant.n_inputs(),
+               fmt::format("u_trim has {} entries, the plant {} inputs", spec.u_trim.size(), plant.n_inputs()));
+  require_loop(spec.control_input >= 0 && spec.control_input < plant.n_inputs(),
+               fmt::format("control input {} is not one of the plant's {} inputs", spec.control_input, plant.n_inputs()));
+  require_loop(spec.measured_output >= 0 && spec.measured_output < plant.n_outputs(),
+               fmt::format("measured output {} is not one of the plant's {} outputs", spec.measured_output,
+                           plant.n_outputs()));
   spec.controller.check_dimensions();
-  require(spec.controller.n_inputs() == 1 && spec.controller.n_outputs() == 1, "the controller must be SISO");
-  require(static_cast<bool>(spec.reference), "no reference r(t) given");
-  require(std::isfinite(spec.prefilter) && std::isfinite(spec.feedback_gain), "prefilter and feedback gain must be finite");
-  require(spec.controller_reference_input.size() == 0 ||
-              spec.controller_reference_input.size() == spec.controller.n_states(),
-          fmt::format("B_r has {} entries, the controller {} states", spec.controller_reference_input.size(),
-                      spec.controller.n_states()));
-  require(spec.controller_reference_input.allFinite() && std::isfinite(spec.controller_reference_feedthrough),
-          "B_r and D_r must be finite");
-  require(!plant.is_linear() || plant.has_jacobians(), "a linear plant must carry its Jacobians");
+  require_loop(spec.controller.n_inputs() == 1 && spec.controller.n_outputs() == 1, "the controller must be SISO");
+  require_loop(static_cast<bool>(spec.reference), "no reference r(t) given");
+  require_loop(std::isfinite(spec.prefilter) && std::isfinite(spec.feedback_gain), "prefilter and feedback gain must be finite");
+  require_loop(spec.controller_reference_input.size() == 0 ||
+                   spec.controller_reference_input.size() == spec.controller.n_states(),
+               fmt::format("B_r has {} entries, the controller {} states", spec.controller_reference_input.size(),
+                           spec.controller.n_states()));
+  require_loop(spec.controller_reference_input.allFinite() && std::isfinite(spec.controller_reference_feedthrough),
+               "B_r and D_r must be finite");
+  require_loop(!plant.is_linear() || plant.has_jacobians(), "a linear plant must carry its Jacobians");
 }
 
 /// No algebraic loop: the measured output must not move with the controlled input.
@@ -162,9 +162,9 @@ void check_no_feedthrough(const LoopSpec& spec) {
   plant->g(spec.x_trim, u, y_lo);
   u[spec.control_input] += 2.0 * h;
   plant->g(spec.x_trim, u, y_hi);
-  require(y_lo[spec.measured_output] == y_hi[spec.measured_output],
-          fmt::format("output {} depends directly on input {} (an algebraic loop)", spec.measured_output,
-                      spec.control_input));
+  require_loop(y_lo[spec.measured_output] == y_hi[spec.measured_output],
+               fmt::format("output {} depends directly on input {} (an algebraic loop)", spec.measured_output,
+                           spec.control_input));
 }
 
 void set_limits(const LoopSpec& spec, LoopConstants& k) {
@@ -172,15 +172,15 @@ void set_limits(const LoopSpec& spec, LoopConstants& k) {
   if (!k.limited) return;
   k.u_min = spec.input_limits->first;
   k.u_max = spec.input_limits->second;
-  require(std::isfinite(k.u_min) && std::isfinite(k.u_max) && k.u_min < k.u_max,
-          fmt::format("input limits [{}, {}] must be finite with min < max", k.u_min, k.u_max));
-  require(k.u_trim[k.ci] > k.u_min && k.u_trim[k.ci] < k.u_max,
-          fmt::format("the trim input {} lies outside the limits [{}, {}]", k.u_trim[k.ci], k.u_min, k.u_max));
+  require_loop(std::isfinite(k.u_min) && std::isfinite(k.u_max) && k.u_min < k.u_max,
+               fmt::format("input limits [{}, {}] must be finite with min < max", k.u_min, k.u_max));
+  require_loop(k.u_trim[k.ci] > k.u_min && k.u_trim[k.ci] < k.u_max,
+               fmt::format("the trim input {} lies outside the limits [{}, {}]", k.u_trim[k.ci], k.u_min, k.u_max));
   k.anti_windup = spec.anti_windup;
-  require(k.anti_windup != AntiWindup::kBackCalculation || k.Dc != 0.0,
-          "back-calculation anti-windup needs a biproper controller (D_c != 0)");
-  require(k.anti_windup != AntiWindup::kClamp || spec.limit_events,
-          "clamp anti-windup switches modes at events: it needs limit_events");
+  require_loop(k.anti_windup != AntiWindup::kBackCalculation || k.Dc != 0.0,
+               "back-calculation anti-windup needs a biproper controller (D_c != 0)");
+  require_loop(k.anti_windup != AntiWindup::kClamp || spec.limit_events,
+               "clamp anti-windup switches modes at events: it needs limit_events");
   if (k.anti_windup == AntiWindup::kBackCalculation) k.k_aw = 1.0 / k.Dc;
   k.margin_high = 0.02 * (k.u_max - k.u_trim[k.ci]);
   k.margin_low = 0.02 * (k.u_trim[k.ci] - k.u_min);
@@ -189,20 +189,20 @@ void set_limits(const LoopSpec& spec, LoopConstants& k) {
 /// The sampled-data settings, checked: T ≥ 0 and, sampled, no anti-windup mode (they switch the
 /// controller's continuous dynamics, which a sampled controller does not have).
 void set_sampling(const LoopSpec& spec, LoopConstants& k) {
-  require(std::isfinite(spec.sample_time_s) && spec.sample_time_s >= 0.0,
-          fmt::format("sample time {} s must be finite and >= 0 (0 = continuous)", spec.sample_time_s));
+  require_loop(std::isfinite(spec.sample_time_s) && spec.sample_time_s >= 0.0,
+               fmt::format("sample time {} s must be finite and >= 0 (0 = continuous)", spec.sample_time_s));
   k.sample_time_s = spec.sample_time_s;
   k.discretization = spec.discretization;
   k.prewarp_rad_per_s = spec.prewarp_rad_per_s;
   if (!k.sampled()) return;
-  require(k.anti_windup == AntiWindup::kNone,
-          fmt::format("anti-windup \"{}\" is not supported with a sampled controller (sample time {} s); use \"none\"",
-                      to_string(k.anti_windup), k.sample_time_s));
+  require_loop(k.anti_windup == AntiWindup::kNone,
+               fmt::format("anti-windup \"{}\" is not supported with a sampled controller (sample time {} s); use \"none\"",
+                           to_string(k.anti_windup), k.sample_time_s));
   try {
     k.discrete = c2d(two_input(ControllerMatrices{k.Ac, k.Bc, k.Cc, k.Br, k.Dc, k.Dr}), k.sample_time_s,
                      k.discretization, k.prewarp_rad_per_s);
   } catch (const std::invalid_argument& e) {
-    require(false, fmt::format("the sampled controller: {}", e.what()));
+    require_loop(false, fmt::format("the sampled controller: {}", e.what()));
   }
 }
 
@@ -629,8 +629,8 @@ double InputGainTable::at(double r) const {
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {
-  require(!schedule.controllers.empty() && schedule.points.size() == schedule.controllers.size(),
-          "the schedule needs one controller per point");
+  require_loop(!schedule.controllers.empty() && schedule.points.size() == schedule.controllers.size(),
+               "the schedule needs one controller per point");
   ControllerMatrices m;
   interpolate(schedule, value, m);
   ControllerRealization out;

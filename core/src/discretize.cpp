@@ -14,7 +14,7 @@
 namespace aero {
 namespace {
 
-void require(bool ok, const std::string& message) {
+void require_c2d(bool ok, const std::string& message) {
   if (!ok) throw std::invalid_argument("c2d: " + message);
 }
 
@@ -26,8 +26,8 @@ DiscreteStateSpace tustin(const StateSpace& sys, double sample_time_s, double pr
   const Eigen::Index n = sys.A.rows();
   const Matrix identity = Matrix::Identity(n, n);
   const Eigen::PartialPivLU<Matrix> lu(identity - 0.5 * t_eff * sys.A);
-  require(n == 0 || std::abs(lu.determinant()) > 0.0,
-          fmt::format("Tustin: I - A*T'/2 is singular at T' = {} s (A has an eigenvalue at 2/T')", t_eff));
+  require_c2d(n == 0 || std::abs(lu.determinant()) > 0.0,
+              fmt::format("Tustin: I - A*T'/2 is singular at T' = {} s (A has an eigenvalue at 2/T')", t_eff));
   const Matrix m = lu.inverse();
   DiscreteStateSpace d;
   d.Phi = m * (identity + 0.5 * t_eff * sys.A);
@@ -42,17 +42,17 @@ DiscreteStateSpace tustin(const StateSpace& sys, double sample_time_s, double pr
 
 DiscreteStateSpace c2d(const StateSpace& sys, double sample_time_s, Discretization method, double prewarp_rad_per_s) {
   sys.check_dimensions();
-  require(sys.A.allFinite() && sys.B.allFinite() && sys.C.allFinite() && sys.D.allFinite(),
-          "the system has a non-finite entry");
-  require(std::isfinite(sample_time_s) && sample_time_s > 0.0,
-          fmt::format("sample time T = {} s must be finite and > 0", sample_time_s));
-  require(std::isfinite(prewarp_rad_per_s) && prewarp_rad_per_s >= 0.0,
-          fmt::format("prewarp frequency {} rad/s must be finite and >= 0 (0 = none)", prewarp_rad_per_s));
-  require(prewarp_rad_per_s * sample_time_s < std::numbers::pi,
-          fmt::format("prewarp frequency {} rad/s must lie below the Nyquist frequency pi/T = {} rad/s",
-                      prewarp_rad_per_s, std::numbers::pi / sample_time_s));
+  require_c2d(sys.A.allFinite() && sys.B.allFinite() && sys.C.allFinite() && sys.D.allFinite(),
+              "the system has a non-finite entry");
+  require_c2d(std::isfinite(sample_time_s) && sample_time_s > 0.0,
+              fmt::format("sample time T = {} s must be finite and > 0", sample_time_s));
+  require_c2d(std::isfinite(prewarp_rad_per_s) && prewarp_rad_per_s >= 0.0,
+              fmt::format("prewarp frequency {} rad/s must be finite and >= 0 (0 = none)", prewarp_rad_per_s));
+  require_c2d(prewarp_rad_per_s * sample_time_s < std::numbers::pi,
+              fmt::format("prewarp frequency {} rad/s must lie below the Nyquist frequency pi/T = {} rad/s",
+                          prewarp_rad_per_s, std::numbers::pi / sample_time_s));
   if (method == Discretization::kTustin) return tustin(sys, sample_time_s, prewarp_rad_per_s);
-  require(prewarp_rad_per_s == 0.0, "prewarping applies to Tustin only, not to ZOH");
+  require_c2d(prewarp_rad_per_s == 0.0, "prewarping applies to Tustin only, not to ZOH");
   const ZohDiscretization zoh = zoh_discretize(sys.A, sys.B, sample_time_s);
   return {zoh.Phi, zoh.Gamma, sys.C, sys.D, sample_time_s};
 }

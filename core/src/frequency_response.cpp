@@ -1,4 +1,5 @@
 #include "aero/core/frequency_response.hpp"
+#include "source_helpers.hpp"
 
 #include <fmt/format.h>
 
@@ -13,15 +14,7 @@ namespace aero {
 
 namespace {
 
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = std::numbers::pi;
-
-Polynomial strip(const Polynomial& p) {
-  const auto first = std::find_if(p.begin(), p.end(), [](double c) { return c != 0.0; });
-  return {first, p.end()};
-}
 
 Polynomial scaled(Polynomial p, double factor) {
   for (double& c : p) c *= factor;
@@ -176,9 +169,9 @@ void require_proper_loop(const TransferFunction& g, const std::string& what) {
       }
     }
   }
-  const Polynomial d = strip(g.den);
+  const Polynomial d = strip_leading_zeros(g.den);
   if (d.empty()) throw std::invalid_argument(fmt::format("{}: the denominator is zero", what));
-  const Polynomial n = strip(g.num);
+  const Polynomial n = strip_leading_zeros(g.num);
   if (n.size() > d.size()) {
     throw std::invalid_argument(fmt::format("{}: the transfer function is improper (numerator degree {} > denominator "
                                             "degree {})",
@@ -235,7 +228,7 @@ FrequencyResponse frequency_response(const TransferFunction& g, const std::vecto
   const TransferFunction n = g.normalized();
   const ComplexVector z = roots(n.num);
   const ComplexVector p = roots(n.den);
-  const double gain = strip(n.num).empty() ? 0.0 : strip(n.num).front();
+  const double gain = strip_leading_zeros(n.num).empty() ? 0.0 : strip_leading_zeros(n.num).front();
   FrequencyResponse r;
   r.omega_rad_per_s = omega;
   for (const double w : omega) {
@@ -270,7 +263,7 @@ std::vector<double> real_axis_crossings(const TransferFunction& g) {
     return Residual{std::imag(nv * std::conj(dv)), std::imag(nd * std::conj(dv) + nv * std::conj(ddv)),
                     std::abs(nv) * std::abs(dv)};
   };
-  std::vector<double> w = strip(q).empty() ? std::vector<double>{} : crossings(q, sigma, f);
+  std::vector<double> w = strip_leading_zeros(q).empty() ? std::vector<double>{} : crossings(q, sigma, f);
   // ω = 0 is always a root of the odd polynomial q (kept only where G(0) is finite); a polished root
   // below 1e-6·σ is that root's round-off image.
   w.erase(std::remove_if(w.begin(), w.end(),
@@ -297,14 +290,14 @@ std::vector<double> unit_gain_crossings(const TransferFunction& g) {
     return Residual{std::norm(nv) - std::norm(dv), 2.0 * std::real(std::conj(nv) * nd - std::conj(dv) * ddv),
                     std::norm(nv) + std::norm(dv)};
   };
-  if (strip(h).empty()) return {};  // |G(jω)| = 1 everywhere (an all-pass): no isolated crossing
+  if (strip_leading_zeros(h).empty()) return {};  // |G(jω)| = 1 everywhere (an all-pass): no isolated crossing
   std::vector<double> w = crossings(h, sigma, f);
   w.erase(std::remove(w.begin(), w.end(), 0.0), w.end());
   return w;
 }
 
 bool is_hurwitz(const Polynomial& p) {
-  const Polynomial c = strip(p);
+  const Polynomial c = strip_leading_zeros(p);
   if (c.empty()) return false;
   const ComplexVector r = roots(c);
   double size = 0.0, max_re = -kInf;
@@ -445,8 +438,8 @@ double smallest_scale(const Polynomial& a, const Polynomial& b) {
 
 NyquistCount nyquist_count(const TransferFunction& loop) {
   require_proper_loop(loop, "nyquist_count");
-  const Polynomial den = strip(loop.den);
-  const Polynomial closed = strip(poly_add(loop.den, loop.num));
+  const Polynomial den = strip_leading_zeros(loop.den);
+  const Polynomial closed = strip_leading_zeros(poly_add(loop.den, loop.num));
   NyquistCount out;
   std::vector<double> axis;
   double extent = 1.0;

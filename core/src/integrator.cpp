@@ -1,4 +1,5 @@
 #include "aero/core/integrator.hpp"
+#include "source_helpers.hpp"
 
 #include <fmt/format.h>
 
@@ -61,12 +62,8 @@ namespace {
 /// formatted only then: integrate() checks every output time, and formatting thousands of messages
 /// nobody reads cost as much as the integration itself (issue 11).
 template <class... Args>
-void require(bool condition, fmt::format_string<Args...> message, Args&&... args) {
+void require_formatted(bool condition, fmt::format_string<Args...> message, Args&&... args) {
   if (!condition) throw std::invalid_argument(fmt::format(message, std::forward<Args>(args)...));
-}
-/// For a message already composed.
-void require(bool condition, const std::string& message) {
-  if (!condition) throw std::invalid_argument(message);
 }
 
 }  // namespace
@@ -87,66 +84,66 @@ std::string unsupported_reason(const std::string& name, const IntegratorCapabili
 IntegratorResult Integrator::integrate(const OdeProblem& problem, double t0, VectorConstRef x0,
                                        const IntegratorOptions& options) const {
   const std::string who = name();
-  require(problem.n_states > 0, "{}: problem has n_states = {}; need at least 1", who, problem.n_states);
-  require(static_cast<bool>(problem.rhs), "{}: problem has no right-hand side", who);
-  require(x0.size() == problem.n_states,
-          "{}: initial state has {} entries; the problem has {} states", who, x0.size(), problem.n_states);
+  require_formatted(problem.n_states > 0, "{}: problem has n_states = {}; need at least 1", who, problem.n_states);
+  require_formatted(static_cast<bool>(problem.rhs), "{}: problem has no right-hand side", who);
+  require_formatted(x0.size() == problem.n_states,
+                    "{}: initial state has {} entries; the problem has {} states", who, x0.size(), problem.n_states);
   for (Eigen::Index i = 0; i < x0.size(); ++i) {
-    require(std::isfinite(x0[i]), "{}: initial state x0[{}] = {} is not finite", who, i, x0[i]);
+    require_formatted(std::isfinite(x0[i]), "{}: initial state x0[{}] = {} is not finite", who, i, x0[i]);
   }
-  require(std::isfinite(t0), "{}: start time t0 = {} is not finite", who, t0);
-  require(std::isfinite(options.rtol) && options.rtol > 0.0,
-          "{}: rtol = {} must be a finite number > 0", who, options.rtol);
-  require(std::isfinite(options.atol) && options.atol > 0.0,
-          "{}: atol = {} must be a finite number > 0", who, options.atol);
+  require_formatted(std::isfinite(t0), "{}: start time t0 = {} is not finite", who, t0);
+  require_formatted(std::isfinite(options.rtol) && options.rtol > 0.0,
+                    "{}: rtol = {} must be a finite number > 0", who, options.rtol);
+  require_formatted(std::isfinite(options.atol) && options.atol > 0.0,
+                    "{}: atol = {} must be a finite number > 0", who, options.atol);
   if (options.atol_per_state.size() != 0) {
-    require(options.atol_per_state.size() == problem.n_states,
-            "{}: atol_per_state has {} entries; the problem has {} states", who,
-                        options.atol_per_state.size(), problem.n_states);
+    require_formatted(options.atol_per_state.size() == problem.n_states,
+                      "{}: atol_per_state has {} entries; the problem has {} states", who,
+                                  options.atol_per_state.size(), problem.n_states);
     for (Eigen::Index i = 0; i < options.atol_per_state.size(); ++i) {
       const double a = options.atol_per_state[i];
-      require(std::isfinite(a) && a > 0.0, "{}: atol_per_state[{}] = {} must be a finite number > 0", who, i, a);
+      require_formatted(std::isfinite(a) && a > 0.0, "{}: atol_per_state[{}] = {} must be a finite number > 0", who, i, a);
     }
   }
-  require(options.initial_step >= 0.0 && std::isfinite(options.initial_step),
-          "{}: initial_step = {} must be ≥ 0 (0 = automatic)", who, options.initial_step);
-  require(options.max_step > 0.0, "{}: max_step = {} must be > 0", who, options.max_step);
-  require(options.max_steps > 0, "{}: max_steps = {} must be > 0", who, options.max_steps);
-  require(options.max_total_steps >= 0,
-          "{}: max_total_steps = {} must be ≥ 0 (0 = no run budget)", who, options.max_total_steps);
-  require(std::isfinite(options.min_step) && options.min_step >= 0.0,
-          "{}: min_step = {} must be a finite number ≥ 0 (0 = no floor)", who, options.min_step);
-  require(std::isfinite(options.fixed_step) && options.fixed_step >= 0.0,
-          "{}: fixed_step = {} must be a finite number ≥ 0 (0 = the output spacing)", who,
-                      options.fixed_step);
+  require_formatted(options.initial_step >= 0.0 && std::isfinite(options.initial_step),
+                    "{}: initial_step = {} must be ≥ 0 (0 = automatic)", who, options.initial_step);
+  require_formatted(options.max_step > 0.0, "{}: max_step = {} must be > 0", who, options.max_step);
+  require_formatted(options.max_steps > 0, "{}: max_steps = {} must be > 0", who, options.max_steps);
+  require_formatted(options.max_total_steps >= 0,
+                    "{}: max_total_steps = {} must be ≥ 0 (0 = no run budget)", who, options.max_total_steps);
+  require_formatted(std::isfinite(options.min_step) && options.min_step >= 0.0,
+                    "{}: min_step = {} must be a finite number ≥ 0 (0 = no floor)", who, options.min_step);
+  require_formatted(std::isfinite(options.fixed_step) && options.fixed_step >= 0.0,
+                    "{}: fixed_step = {} must be a finite number ≥ 0 (0 = the output spacing)", who,
+                                options.fixed_step);
   const std::string unsupported = unsupported_reason(who, capabilities_, problem);
   require(unsupported.empty(), unsupported);
   if (!problem.events.empty()) {
     for (const Event& e : problem.events) {
-      require(static_cast<bool>(e.g), "{}: event '{}' has no event function", who, e.name);
-      require(e.direction >= -1 && e.direction <= 1,
-              "{}: event '{}' has direction {}; use -1, 0 or +1", who, e.name, e.direction);
+      require_formatted(static_cast<bool>(e.g), "{}: event '{}' has no event function", who, e.name);
+      require_formatted(e.direction >= -1 && e.direction <= 1,
+                        "{}: event '{}' has direction {}; use -1, 0 or +1", who, e.name, e.direction);
     }
-    require(std::isfinite(problem.event_time_tolerance_s) && problem.event_time_tolerance_s > 0.0,
-            "{}: event_time_tolerance_s = {} must be > 0", who, problem.event_time_tolerance_s);
+    require_formatted(std::isfinite(problem.event_time_tolerance_s) && problem.event_time_tolerance_s > 0.0,
+                      "{}: event_time_tolerance_s = {} must be > 0", who, problem.event_time_tolerance_s);
   }
-  require(!options.output_times.empty(), "{}: no output times given", who);
+  require_formatted(!options.output_times.empty(), "{}: no output times given", who);
   double previous = t0;
   for (std::size_t i = 0; i < options.output_times.size(); ++i) {
     const double ti = options.output_times[i];
-    require(std::isfinite(ti), "{}: output time #{} = {} is not finite", who, i, ti);
+    require_formatted(std::isfinite(ti), "{}: output time #{} = {} is not finite", who, i, ti);
     if (i == 0) {
-      require(ti >= t0, "{}: first output time {} s is before the start time {} s", who, ti, t0);
+      require_formatted(ti >= t0, "{}: first output time {} s is before the start time {} s", who, ti, t0);
     } else {
-      require(ti > previous, "{}: output times must increase strictly; #{} = {} s follows {} s", who, i,
-                                         ti, previous);
+      require_formatted(ti > previous, "{}: output times must increase strictly; #{} = {} s follows {} s", who, i,
+                                                   ti, previous);
     }
     previous = ti;
   }
 
   const double period = problem.sampled.period_s;
-  require(std::isfinite(period) && period >= 0.0, "{}: sample period {} s must be finite and ≥ 0", who, period);
-  require(period == 0.0 || static_cast<bool>(problem.sampled.update), "{}: a sampled problem needs an update", who);
+  require_formatted(std::isfinite(period) && period >= 0.0, "{}: sample period {} s must be finite and ≥ 0", who, period);
+  require_formatted(period == 0.0 || static_cast<bool>(problem.sampled.update), "{}: a sampled problem needs an update", who);
 
   if (problem.initialize) problem.initialize(t0, x0);
   const auto start = std::chrono::steady_clock::now();

@@ -10,7 +10,7 @@ namespace aero {
 
 namespace {
 
-void require(bool condition, const std::string& message) {
+void require_linearize(bool condition, const std::string& message) {
   if (!condition) throw std::invalid_argument("linearize: " + message);
 }
 
@@ -21,13 +21,13 @@ std::string label(const std::vector<std::string>& names, const char* vector_name
 
 void require_finite(VectorConstRef v, const std::vector<std::string>& names, const char* vector_name) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
-    require(std::isfinite(v(i)), fmt::format("{} is not finite ({})", label(names, vector_name, i), v(i)));
+    require_linearize(std::isfinite(v(i)), fmt::format("{} is not finite ({})", label(names, vector_name, i), v(i)));
   }
 }
 
 void require_names(const std::vector<std::string>& names, const char* what, int expected) {
-  require(names.empty() || static_cast<int>(names.size()) == expected,
-          fmt::format("{} has {} entries but the system declares {}", what, names.size(), expected));
+  require_linearize(names.empty() || static_cast<int>(names.size()) == expected,
+                    fmt::format("{} has {} entries but the system declares {}", what, names.size(), expected));
 }
 
 }  // namespace
@@ -37,21 +37,21 @@ Linearization linearize(const ControlSystem& system, VectorConstRef x0, VectorCo
   const int n = system.n_states;
   const int m = system.n_inputs;
   const int p = system.n_outputs;
-  require(n > 0, fmt::format("the system has n_states = {}; need at least 1", n));
-  require(m >= 0 && p >= 0, fmt::format("n_inputs = {} and n_outputs = {} must not be negative", m, p));
-  require(static_cast<bool>(system.f), "the system has no dynamics function f");
+  require_linearize(n > 0, fmt::format("the system has n_states = {}; need at least 1", n));
+  require_linearize(m >= 0 && p >= 0, fmt::format("n_inputs = {} and n_outputs = {} must not be negative", m, p));
+  require_linearize(static_cast<bool>(system.f), "the system has no dynamics function f");
   // Outputs are optional: without any, C and D are empty and g is never called.
-  require(p == 0 || static_cast<bool>(system.g),
-          fmt::format("the system declares {} outputs but has no output function g", p));
-  require(x0.size() == n, fmt::format("x0 has {} entries but the system has {} states", x0.size(), n));
-  require(u0.size() == m, fmt::format("u0 has {} entries but the system has {} inputs", u0.size(), m));
+  require_linearize(p == 0 || static_cast<bool>(system.g),
+                    fmt::format("the system declares {} outputs but has no output function g", p));
+  require_linearize(x0.size() == n, fmt::format("x0 has {} entries but the system has {} states", x0.size(), n));
+  require_linearize(u0.size() == m, fmt::format("u0 has {} entries but the system has {} inputs", u0.size(), m));
   require_names(system.state_names, "state_names", n);
   require_names(system.input_names, "input_names", m);
   require_names(system.output_names, "output_names", p);
   require_finite(x0, system.state_names, "x0");
   require_finite(u0, system.input_names, "u0");
-  require(std::isfinite(options.relative_step) && options.relative_step > 0.0,
-          fmt::format("relative_step = {} must be positive and finite", options.relative_step));
+  require_linearize(std::isfinite(options.relative_step) && options.relative_step > 0.0,
+                    fmt::format("relative_step = {} must be positive and finite", options.relative_step));
 
   Vector x = x0;
   Vector u = u0;

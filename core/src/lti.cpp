@@ -1,4 +1,5 @@
 #include "aero/core/lti.hpp"
+#include "source_helpers.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -15,14 +16,6 @@ namespace aero {
 namespace {
 
 using Index = Eigen::Index;
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-/// p without its leading exact zeros; empty for the zero polynomial.
-Polynomial strip_leading_zeros(const Polynomial& p) {
-  const auto first = std::find_if(p.begin(), p.end(), [](double c) { return c != 0.0; });
-  return {first, p.end()};
-}
 
 void require_finite(const Polynomial& p, const char* what) {
   for (std::size_t i = 0; i < p.size(); ++i) {

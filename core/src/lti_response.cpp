@@ -1,4 +1,5 @@
 #include "aero/core/lti_response.hpp"
+#include "source_helpers.hpp"
 
 #include <fmt/format.h>
 
@@ -16,11 +17,6 @@ namespace aero {
 
 namespace {
 
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-
-void require(bool condition, const std::string& message) {
-  if (!condition) throw std::invalid_argument(message);
-}
 
 // The matrices must fit together; checked here rather than through StateSpace::check_dimensions so
 // that the message names the function the caller used.

@@ -1,4 +1,5 @@
 #include "aero/core/root_locus.hpp"
+#include "source_helpers.hpp"
 
 #include "aero/core/frequency_response.hpp"
 
@@ -12,12 +13,6 @@ namespace aero {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-Polynomial strip(const Polynomial& p) {
-  const auto first = std::find_if(p.begin(), p.end(), [](double c) { return c != 0.0; });
-  return {first, p.end()};
-}
 
 Polynomial characteristic(const TransferFunction& loop, double gain) {
   Polynomial kn = loop.num;
@@ -99,7 +94,7 @@ double characteristic_gain(const TransferFunction& loop) {
 
 std::vector<AxisCrossing> imaginary_axis_crossings(const TransferFunction& loop) {
   require_proper_loop(loop, "root locus");
-  if (strip(loop.num).empty()) throw std::invalid_argument("root locus: the numerator is zero (K has no effect)");
+  if (strip_leading_zeros(loop.num).empty()) throw std::invalid_argument("root locus: the numerator is zero (K has no effect)");
   std::vector<AxisCrossing> out;
   for (const double w : real_axis_crossings(loop)) {
     if (w == 0.0) continue;
@@ -111,7 +106,7 @@ std::vector<AxisCrossing> imaginary_axis_crossings(const TransferFunction& loop)
   const double n0 = loop.num.back(), d0 = loop.den.back();
   if (n0 != 0.0) out.push_back({-d0 / n0, 0.0});
   if (has_axis_pole(loop)) out.push_back({0.0, 0.0});
-  const Polynomial n = strip(loop.num), d = strip(loop.den);
+  const Polynomial n = strip_leading_zeros(loop.num), d = strip_leading_zeros(loop.den);
   if (n.size() == d.size()) out.push_back({-d.front() / n.front(), kInf});
   std::sort(out.begin(), out.end(), [](const AxisCrossing& a, const AxisCrossing& b) {
     return a.gain != b.gain ? a.gain < b.gain : a.omega_rad_per_s < b.omega_rad_per_s;

@@ -1,4 +1,5 @@
 #include "aero/core/step_metrics.hpp"
+#include "source_helpers.hpp"
 
 #include "aero/core/lti_response.hpp"
 
@@ -18,12 +19,6 @@ namespace aero {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-void require(bool condition, const std::string& message) {
-  if (!condition) throw std::invalid_argument(message);
-}
 
 double sign_of(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }
 

@@ -46,9 +46,9 @@ struct SeedLoopModel {
   }
 
   void jacobian(const double* x, double /*u_c*/, MatrixN<4, 4>& fx, VectorN<4>& fu) const {
-    using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
-    const Dual alpha(x[0], Eigen::Matrix<double, 1, 1>::Ones());
-    const AeroLoads<Dual> loads = aero_loads_at<Dual, double>(base, base.aero_model, alpha, speed_m_per_s);
+    using AlphaDual = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
+    const AlphaDual alpha(x[0], Eigen::Matrix<double, 1, 1>::Ones());
+    const AeroLoads<AlphaDual> loads = aero_loads_at<AlphaDual, double>(base, base.aero_model, alpha, speed_m_per_s);
     const double m = base.corner_mass_kg;
     fx.setZero();
     fx(0, 1) = 1.0;
