@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -20,8 +21,39 @@ struct Propagator {
   ZohDiscretization zoh;
 };
 
-/// The cached pair for Δ = t_out − t, computed (and counted as a linear set-up) on first use.
-/// Intervals that differ only by the rounding of the output times (4ε·|t|) share one pair.
+/// Φ and Γ of one (A, B, Δ), remembered across runs on this thread (recent_propagators).
+struct RecentPropagator {
+  Matrix A;
+  Matrix B;
+  Propagator propagator;
+};
+
+/// zoh_discretize(A, B, Δ) for exactly these A, B and Δ: the last few computed on this thread, or
+/// computed now. A sampled problem is integrated as one run per sample interval (integrate_sampled),
+/// each of which would otherwise compute the same exponential again (300 000 of them for 300 s
+/// sampled at 1 kHz). The match is exact, so the result is bit for bit the one computed afresh.
+ZohDiscretization recent_propagator(const LinearStructure& lin, double delta) {
+  constexpr std::size_t kCapacity = 8;  // a sample grid's intervals take a few rounded values
+  thread_local std::vector<RecentPropagator> recent;
+  thread_local std::size_t next_slot = 0;
+  for (const RecentPropagator& r : recent) {
+    if (r.propagator.delta == delta && r.A.rows() == lin.A.rows() && r.A.cols() == lin.A.cols() &&
+        r.B.cols() == lin.B.cols() && r.A == lin.A && r.B == lin.B) {
+      return r.propagator.zoh;
+    }
+  }
+  RecentPropagator computed{lin.A, lin.B, {delta, zoh_discretize(lin.A, lin.B, delta)}};
+  if (recent.size() < kCapacity) {
+    recent.push_back(computed);
+  } else {
+    recent[next_slot] = computed;
+    next_slot = (next_slot + 1) % kCapacity;
+  }
+  return computed.propagator.zoh;
+}
+
+/// The run's pair for Δ = t_out − t, taken (and counted as a linear set-up) on first use in the
+/// run. Intervals that differ only by the rounding of the output times (4ε·|t|) share one pair.
 const ZohDiscretization& propagator(std::vector<Propagator>& cache, const LinearStructure& lin, double t,
                                     double t_out, IntegratorStats& stats) {
   const double delta = t_out - t;
@@ -29,7 +61,7 @@ const ZohDiscretization& propagator(std::vector<Propagator>& cache, const Linear
   for (const Propagator& c : cache) {
     if (std::abs(c.delta - delta) <= same) return c.zoh;
   }
-  cache.push_back(Propagator{delta, zoh_discretize(lin.A, lin.B, delta)});
+  cache.push_back(Propagator{delta, recent_propagator(lin, delta)});
   ++stats.linear_setups;
   return cache.back().zoh;
 }
