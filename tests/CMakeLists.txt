@@ -23,10 +23,14 @@ aero_add_test_exe(test_core test_range_monitor.cpp test_lti.cpp test_linearize_t
   test_lqr.cpp
   test_discretize.cpp)
 target_link_libraries(test_core PRIVATE aero::core)
+# Unity builds (cmake/AeroUnity.cmake): Catch2's and Eigen's headers parsed once per unit of five
+# sources rather than once per source.
+aero_unity_build(test_core 5)
 
 aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp test_fixed_size_paths.cpp)
 target_link_libraries(test_solvers PRIVATE aero::solvers aero_test_support Boost::headers)
 target_compile_definitions(test_solvers PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aero_unity_build(test_solvers 4)
 
 aero_add_test_exe(test_models test_seed_plant.cpp)
 target_link_libraries(test_models PRIVATE aero::models)
@@ -37,6 +41,7 @@ aero_add_test_exe(test_app test_config.cpp test_parameter_docs.cpp test_open_loo
 find_package(Threads REQUIRED)
 target_link_libraries(test_app PRIVATE aero::app Boost::headers Threads::Threads)
 target_compile_definitions(test_app PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aero_unity_build(test_app 5)
 
 aero_add_test_exe(test_static_loop test_static_loop.cpp)
 target_link_libraries(test_static_loop PRIVATE aero::app)

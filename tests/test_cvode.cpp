@@ -53,7 +53,7 @@ Vector oscillator_exact(double t) { return aero::test::oscillator_exact(kZeta, t
 Vector oscillator_x0() { return oscillator_exact(0.0); }
 
 // ---- Stiff linear system x' = A x with eigenvalues −1 and −1e6 (support/closed_form.hpp). -------
-constexpr double kFast = -1.0e6;
+constexpr double kFastEigenvalue = -1.0e6;
 
 const auto cvode = aero::solvers::make_integrator("cvode-bdf");
 const auto adams = aero::solvers::make_integrator("cvode-adams");
@@ -165,7 +165,7 @@ TEST_CASE("cvode-bdf: loose per-state absolute tolerances cut the step count by 
 }
 
 TEST_CASE("cvode-bdf: stiff linear system (eigenvalues -1 and -1e6) in few steps", "[cvode][stiff]") {
-  const OdeProblem p = aero::test::stiff(kFast);
+  const OdeProblem p = aero::test::stiff(kFastEigenvalue);
   const Vector x0 = vec({2.0, 0.0});  // c = (1, 1): both modes excited
   IntegratorOptions options;
   options.rtol = 1e-8;
@@ -177,7 +177,7 @@ TEST_CASE("cvode-bdf: stiff linear system (eigenvalues -1 and -1e6) in few steps
   CHECK(r.stats.steps < 2000);
   for (std::size_t i = 0; i < r.t.size(); ++i) {
     CAPTURE(r.t[i]);
-    const Vector exact = aero::test::stiff_exact(kFast, r.t[i], x0);
+    const Vector exact = aero::test::stiff_exact(kFastEigenvalue, r.t[i], x0);
     // rtol = 1e-8 on O(1) states through the fast transient: 1e-6 absolute (measured 1e-8).
     CHECK_THAT(r.x[i][0], WithinAbs(exact[0], 1e-6));
     CHECK_THAT(r.x[i][1], WithinAbs(exact[1], 1e-6));
@@ -350,7 +350,7 @@ TEST_CASE("cvode-adams: high order pays on a non-stiff oscillator, stability lim
     options.rtol = 1e-6;
     options.atol = 1e-10;
     options.output_times = {1.0};
-    const OdeProblem p = aero::test::stiff(kFast);
+    const OdeProblem p = aero::test::stiff(kFastEigenvalue);
     const Vector x0 = vec({1.0, 0.0});
     const IntegratorResult b = cvode->integrate(p, 0.0, x0, options);
     options.max_steps = 50 * b.stats.steps;  // a budget fifty times what BDF needs

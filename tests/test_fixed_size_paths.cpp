@@ -19,24 +19,24 @@ using namespace aero;
 
 namespace {
 
-constexpr double kSigma = 0.5;
-constexpr double kOmega = 10.0;
+constexpr double kRotationSigma = 0.5;
+constexpr double kRotationOmega = 10.0;
 
 OdeProblem rotations(int blocks) {
   OdeProblem p;
   p.n_states = 2 * blocks;
   p.rhs = [](double, VectorConstRef x, VectorRef xdot) {
     for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) {
-      xdot[i] = -kSigma * x[i] + kOmega * x[i + 1];
-      xdot[i + 1] = -kOmega * x[i] - kSigma * x[i + 1];
+      xdot[i] = -kRotationSigma * x[i] + kRotationOmega * x[i + 1];
+      xdot[i + 1] = -kRotationOmega * x[i] - kRotationSigma * x[i + 1];
     }
   };
   p.jacobian = [](double, VectorConstRef x, MatrixRef J) {
     for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) {
-      J(i, i) = -kSigma;
-      J(i, i + 1) = kOmega;
-      J(i + 1, i) = -kOmega;
-      J(i + 1, i + 1) = -kSigma;
+      J(i, i) = -kRotationSigma;
+      J(i, i + 1) = kRotationOmega;
+      J(i + 1, i) = -kRotationOmega;
+      J(i + 1, i + 1) = -kRotationSigma;
     }
   };
   return p;
@@ -60,10 +60,10 @@ IntegratorResult run(const char* solver, int blocks) {
 double worst_error(const IntegratorResult& r) {
   double worst = 0.0;
   for (std::size_t k = 0; k < r.t.size(); ++k) {
-    const double decay = std::exp(-kSigma * r.t[k]);
+    const double decay = std::exp(-kRotationSigma * r.t[k]);
     for (Eigen::Index i = 0; i + 1 < r.x[k].size(); i += 2) {
-      worst = std::max(worst, std::abs(r.x[k][i] - decay * std::cos(kOmega * r.t[k])));
-      worst = std::max(worst, std::abs(r.x[k][i + 1] + decay * std::sin(kOmega * r.t[k])));
+      worst = std::max(worst, std::abs(r.x[k][i] - decay * std::cos(kRotationOmega * r.t[k])));
+      worst = std::max(worst, std::abs(r.x[k][i + 1] + decay * std::sin(kRotationOmega * r.t[k])));
     }
   }
   return worst;

@@ -15,11 +15,9 @@ using Catch::Matchers::WithinRel;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 /// Bisection for f(x) = 0 on [a, b] with a sign change: an independent root finder.
 template <class F>
-double bisect(F f, double a, double b) {
+double bisect_sign_change(F f, double a, double b) {
   for (int i = 0; i < 200; ++i) {
     const double m = 0.5 * (a + b);
     if ((f(a) < 0.0) == (f(m) < 0.0)) {
@@ -69,12 +67,12 @@ TEST_CASE("K/(s(s+1)(s+2)): GM = 6/K at sqrt(2), PM from the exact gain crossove
     CHECK_THAT(m.GainMargin[0], WithinRel(6.0 / k, 1e-12));
     CHECK_THAT(m.GMFrequency[0], WithinRel(std::sqrt(2.0), 1e-12));
     // |L(jω)| = 1 ⟺ ω²(ω² + 1)(ω² + 4) = K²; PM = 90° − atan ω − atan(ω/2).
-    const double wc = bisect([k](double w) { return w * w * (w * w + 1) * (w * w + 4) - k * k; }, 1e-6, 10.0);
+    const double wc = bisect_sign_change([k](double w) { return w * w * (w * w + 1) * (w * w + 4) - k * k; }, 1e-6, 10.0);
     REQUIRE(m.PhaseMargin.size() == 1);
     CHECK_THAT(m.PMFrequency[0], WithinRel(wc, 1e-12));
-    const double pm = 90.0 - (std::atan(wc) + std::atan(wc / 2.0)) * 180.0 / kPi;
+    const double pm = 90.0 - (std::atan(wc) + std::atan(wc / 2.0)) * 180.0 / std::numbers::pi;
     CHECK_THAT(m.PhaseMargin[0], WithinAbs(pm, 1e-10));
-    CHECK_THAT(m.DelayMargin[0], WithinRel((pm >= 0 ? pm : pm + 360.0) * kPi / 180.0 / wc, 1e-12));
+    CHECK_THAT(m.DelayMargin[0], WithinRel((pm >= 0 ? pm : pm + 360.0) * std::numbers::pi / 180.0 / wc, 1e-12));
     CHECK(m.Stable == (k < 6.0));
   }
   const std::vector<GainInterval> iv = stable_gain_intervals({{1.0}, {1.0, 3.0, 2.0, 0.0}});
@@ -92,7 +90,7 @@ TEST_CASE("K/(s(s+a)): no phase crossover, PM = 90 deg - atan(wc/a) in closed fo
     CHECK(m.GainMargin.empty());
     REQUIRE(m.PhaseMargin.size() == 1);
     CHECK_THAT(m.PMFrequency[0], WithinRel(wc, 1e-12));
-    CHECK_THAT(m.PhaseMargin[0], WithinAbs(90.0 - std::atan(wc / a) * 180.0 / kPi, 1e-10));
+    CHECK_THAT(m.PhaseMargin[0], WithinAbs(90.0 - std::atan(wc / a) * 180.0 / std::numbers::pi, 1e-10));
     const LoopMargins w = loop_margins({{k}, {1.0, a, 0.0}});
     CHECK(std::isinf(w.gain_margin));
     CHECK(std::isnan(w.gm_frequency_rad_per_s));
@@ -270,7 +268,7 @@ TEST_CASE("Unwrapped phase is continuous past -180 deg", "[bode]") {
   const std::vector<double> w = log_frequency_grid(1e-2, 1e2, 201);
   const FrequencyResponse r = frequency_response(l, w);
   for (std::size_t i = 0; i < w.size(); ++i) {
-    const double exact = -90.0 - (std::atan(w[i]) + std::atan(w[i] / 2.0)) * 180.0 / kPi;
+    const double exact = -90.0 - (std::atan(w[i]) + std::atan(w[i] / 2.0)) * 180.0 / std::numbers::pi;
     CHECK_THAT(r.phase_deg[i], WithinAbs(exact, 1e-9));
   }
 }

@@ -41,7 +41,7 @@ LinearizationStudy run_study(const std::vector<std::string>& sweeps, int jobs, c
   return study;
 }
 
-std::string read_file(const fs::path& path) {
+std::string read_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
@@ -201,7 +201,7 @@ TEST_CASE("shards merged give byte-for-byte the unsharded output", "[linearizati
   int compared = 0;
   for (const auto& entry : fs::directory_iterator(reference)) {
     INFO(entry.path().filename());
-    CHECK(read_file(entry.path()) == read_file(out / entry.path().filename()));
+    CHECK(read_bytes(entry.path()) == read_bytes(out / entry.path().filename()));
     ++compared;
   }
   CHECK(compared >= 5);

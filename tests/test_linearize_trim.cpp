@@ -29,8 +29,8 @@ using Catch::Matchers::WithinRel;
 // Pendulum: point mass m on a massless rod of length l, torque u at the pivot.
 constexpr double kGravity = 9.81;  // g [m/s²]
 constexpr double kLength = 0.5;    // l [m]
-constexpr double kMass = 2.0;      // m [kg]
-constexpr double kInertia = kMass * kLength * kLength;  // m l² [kg·m²]
+constexpr double kPendulumMass = 2.0;      // m [kg]
+constexpr double kInertia = kPendulumMass * kLength * kLength;  // m l² [kg·m²]
 
 // Central differences with the default step are accurate to about ε^(2/3)·scale ≈ 4e-11·scale;
 // 1e-8 leaves margin for the third derivatives (≤ g/l ≈ 20 here).
@@ -290,7 +290,7 @@ TEST_CASE("trim holds the pendulum at 0.3 rad with u = m g l sin 0.3", "[trim]")
   REQUIRE(result.converged);
   CHECK(result.x(0) == theta);  // held exactly
   CHECK_THAT(result.x(1), WithinAbs(0.0, 1e-12));
-  CHECK_THAT(result.u(0), WithinRel(kMass * kGravity * kLength * std::sin(theta), 1e-10));
+  CHECK_THAT(result.u(0), WithinRel(kPendulumMass * kGravity * kLength * std::sin(theta), 1e-10));
   CHECK(result.residual <= 1e-10);
   CHECK(result.iterations >= 1);
 

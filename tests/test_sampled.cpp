@@ -244,7 +244,7 @@ TEST_CASE("every back end gives the same samples of the seed loop sampled at 5 k
 
 namespace {
 
-std::string config_error(const std::vector<std::string>& sets) {
+std::string load_error(const std::vector<std::string>& sets) {
   try {
     (void)load_config(std::optional<std::string>{}, sets);
   } catch (const ConfigError& e) {
@@ -266,19 +266,19 @@ TEST_CASE("the sampling keys: defaults, values read, and what a sampled loop ref
   CHECK(c.controller.sample_time_s == 0.001);
   CHECK(c.controller.discretization == Discretization::kTustin);
   CHECK(c.controller.prewarp_rad_per_s == 50.0);
-  CHECK_THAT(config_error({"controller.sample_time_s=-1e-3"}), Catch::Contains("controller.sample_time_s = -0.001"));
-  CHECK_THAT(config_error({"controller.discretization=\"foh\""}), Catch::Contains("controller.discretization"));
-  CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "controller.prewarp_rad_per_s=50"}),
+  CHECK_THAT(load_error({"controller.sample_time_s=-1e-3"}), Catch::Contains("controller.sample_time_s = -0.001"));
+  CHECK_THAT(load_error({"controller.discretization=\"foh\""}), Catch::Contains("controller.discretization"));
+  CHECK_THAT(load_error({"controller.sample_time_s=1e-3", "controller.prewarp_rad_per_s=50"}),
              Catch::Contains("controller.prewarp_rad_per_s = 50: prewarping applies to controller.discretization = "
                              "\"tustin\" only"));
-  CHECK_THAT(config_error({"controller.sample_time_s=0.01", "controller.discretization=\"tustin\"",
+  CHECK_THAT(load_error({"controller.sample_time_s=0.01", "controller.discretization=\"tustin\"",
                            "controller.prewarp_rad_per_s=400"}),
              Catch::Contains("Nyquist"));
-  CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "actuator.torque_limit_N_m=2",
+  CHECK_THAT(load_error({"controller.sample_time_s=1e-3", "actuator.torque_limit_N_m=2",
                            "controller.anti_windup=\"clamp\""}),
              Catch::Contains("controller.anti_windup = \"clamp\" is not supported with a sampled controller "
                              "(controller.sample_time_s = 0.001 s)"));
-  CHECK_THAT(config_error({"controller.sample_time_s=1e-3", "controller.type=\"none\""}),
+  CHECK_THAT(load_error({"controller.sample_time_s=1e-3", "controller.type=\"none\""}),
              Catch::Contains("controller.sample_time_s = 0.001 s needs a controller"));
 }
 

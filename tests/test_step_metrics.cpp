@@ -82,7 +82,7 @@ TransferFunction second_order_tf(double zeta, double omega_n) {
 }
 
 // The double-notch design of seed_model.md on its linear plant, closed in unity feedback.
-TransferFunction seed_plant() {
+TransferFunction seed_plant_tf() {
   return {{45371.21, 10370562.7}, {1.0, 0.93333, 2681.884, 2303.981, 526624.2}};
 }
 TransferFunction double_notch_controller() {
@@ -96,7 +96,7 @@ TransferFunction double_notch_controller() {
   return {num, den};
 }
 TransferFunction double_notch_closed_loop() {
-  return aero::feedback(aero::series(double_notch_controller(), seed_plant()), TransferFunction{{1.0}, {1.0}});
+  return aero::feedback(aero::series(double_notch_controller(), seed_plant_tf()), TransferFunction{{1.0}, {1.0}});
 }
 
 }  // namespace
