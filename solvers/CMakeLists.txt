@@ -21,9 +21,7 @@ target_link_libraries(aero_solvers
 # allocator_traits). This one translation unit is therefore compiled as C++17; it exchanges only
 # C++17-era types (Eigen, std::vector, std::string, std::function) with the rest of the library,
 # whose layout libstdc++ keeps identical across -std modes.
-# It stays out of the unity translation unit below, which is compiled as C++20.
-set_source_files_properties(odeint/rosenbrock4.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17" SKIP_UNITY_BUILD_INCLUSION ON)
-
-# Unity build: the other five sources as one translation unit (cmake/AeroUnity.cmake); it
-# compiles beside aero_models, and rosenbrock4.cpp beside it.
-aero_unity_build(aero_solvers 5)
+set_source_files_properties(odeint/rosenbrock4.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+# No unity build here (cmake/AeroUnity.cmake): its sources share few instantiations, and one unit
+# of the five C++20 sources took 51 s of CPU (release) against 47 s for them alone, on one core
+# where alone cvode_integrator.cpp (30 s) and the others compile beside each other and aero_models.
