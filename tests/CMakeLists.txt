@@ -30,7 +30,8 @@ aero_unity_build(test_core 5)
 aero_add_test_exe(test_solvers test_cvode.cpp test_conformance.cpp test_registry.cpp test_fixed_size_paths.cpp)
 target_link_libraries(test_solvers PRIVATE aero::solvers aero_test_support Boost::headers)
 target_compile_definitions(test_solvers PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-aero_unity_build(test_solvers 4)
+# No unity build for test_solvers: as one unit at -O3, GCC 12 inlines its way to a false -Wnonnull
+# in std::vector::assign (libstdc++'s memmove), and the unit saved only 7 s of CPU.
 
 aero_add_test_exe(test_models test_seed_plant.cpp)
 target_link_libraries(test_models PRIVATE aero::models)
