@@ -22,3 +22,6 @@ target_link_libraries(aero_solvers
 # C++17-era types (Eigen, std::vector, std::string, std::function) with the rest of the library,
 # whose layout libstdc++ keeps identical across -std modes.
 set_source_files_properties(odeint/rosenbrock4.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+# No unity build here (cmake/AeroUnity.cmake): its sources share few instantiations, and one unit
+# of the five C++20 sources took 51 s of CPU (release) against 47 s for them alone, on one core
+# where alone cvode_integrator.cpp (30 s) and the others compile beside each other and aero_models.
