@@ -32,6 +32,8 @@ struct RecentPropagator {
 /// computed now. A sampled problem is integrated as one run per sample interval (integrate_sampled),
 /// each of which would otherwise compute the same exponential again (300 000 of them for 300 s
 /// sampled at 1 kHz). The match is exact, so the result is bit for bit the one computed afresh.
+/// Continuous problems (one run each) do not use it: each of their runs computes what it needs, and
+/// so allocates the same whatever ran before on the thread (test_allocations).
 ZohDiscretization recent_propagator(const LinearStructure& lin, double delta) {
   constexpr std::size_t kCapacity = 8;  // a sample grid's intervals take a few rounded values
   thread_local std::vector<RecentPropagator> recent;
@@ -52,16 +54,19 @@ ZohDiscretization recent_propagator(const LinearStructure& lin, double delta) {
   return computed.propagator.zoh;
 }
 
-/// The run's pair for Δ = t_out − t, taken (and counted as a linear set-up) on first use in the
-/// run. Intervals that differ only by the rounding of the output times (4ε·|t|) share one pair.
-const ZohDiscretization& propagator(std::vector<Propagator>& cache, const LinearStructure& lin, double t,
+/// The run's pair for Δ = t_out − t, computed (or, for a sampled problem, taken from the thread's
+/// recent ones) and counted as a linear set-up on first use in the run. Intervals that differ only
+/// by the rounding of the output times (4ε·|t|) share one pair.
+const ZohDiscretization& propagator(std::vector<Propagator>& cache, const OdeProblem& problem, double t,
                                     double t_out, IntegratorStats& stats) {
+  const LinearStructure& lin = *problem.linear;
   const double delta = t_out - t;
   const double same = 4.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t), std::abs(t_out));
   for (const Propagator& c : cache) {
     if (std::abs(c.delta - delta) <= same) return c.zoh;
   }
-  cache.push_back(Propagator{delta, recent_propagator(lin, delta)});
+  const bool sampled = problem.sampled.period_s > 0.0;
+  cache.push_back(Propagator{delta, sampled ? recent_propagator(lin, delta) : zoh_discretize(lin.A, lin.B, delta)});
   ++stats.linear_setups;
   return cache.back().zoh;
 }
@@ -105,7 +110,7 @@ IntegratorResult ExactLtiIntegrator::do_integrate(const OdeProblem& problem, dou
       continue;
     }
     if (interrupt_requested() != 0) throw Interrupted(t);  // SIGINT/SIGTERM, polled once per output interval
-    const ZohDiscretization& zoh = propagator(cache, lin, t, t_out, result.stats);
+    const ZohDiscretization& zoh = propagator(cache, problem, t, t_out, result.stats);
     if (m > 0) {
       lin.input(t, u);  // zero-order hold: the input at the left end of the interval
       if (!u.allFinite()) {

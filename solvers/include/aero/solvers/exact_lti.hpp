@@ -8,9 +8,9 @@
 // approximant, to rounding accuracy), the discretisation `lti stepinfo` uses too. Φ and Γ are
 // computed once per distinct Δ: intervals that differ only by the rounding of the output times
 // themselves (|Δ − Δ'| ≤ 4ε·|t|, as for a grid t_k = k·h) share one pair, an error of order
-// ε·|t|·|x'| — the precision to which the output times are known at all. Each thread remembers the
-// last few pairs it computed, keyed by the exact A, B and Δ, so the runs into which a sampled
-// problem is cut (one per sample interval) do not compute the same exponential again.
+// ε·|t|·|x'| — the precision to which the output times are known at all. For a sampled problem each
+// thread remembers the last few pairs it computed, keyed by the exact A, B and Δ, so the runs into
+// which the problem is cut (one per sample interval) do not compute the same exponential again.
 //
 // Exact (to rounding) for the piecewise-constant inputs the scenarios use, for any stiffness and
 // any interval; it takes no steps inside an interval, evaluates neither f nor J, and therefore
