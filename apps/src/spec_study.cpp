@@ -80,21 +80,21 @@ std::pair<double, double> margins_dB_deg(const Config& c) {
 
 /// The loop where a constant-speed step settles: the plant re-trimmed at the angle that delivers
 /// the demand, the controller's input gain k(r, v) at that demand folded into controller.gain.
-Config operating_point_config(const Config& c, double alpha_rad) {
+Config operating_point_config(const Config& c, const std::optional<InputGainTable>& gain, double alpha_rad) {
   Config op = c;
-  const std::optional<InputGainTable> gain = make_setup(c).input_gain;
   if (gain) op.controller.gain *= gain->at(c.scenario.demand_step_N, c.plant.base.speed_m_per_s);
   op.plant.base.trim_angle_rad = alpha_rad;
   validate_config(op);
   return op;
 }
 
-void judge_margins(SpecOutcome& o, const Config& c) {
+/// `gain`: the run's input-gain table (ScenarioSetup::input_gain), or none.
+void judge_margins(SpecOutcome& o, const Config& c, const std::optional<InputGainTable>& gain) {
   std::tie(o.gain_margin_trim_dB, o.phase_margin_trim_deg) = margins_dB_deg(c);
   o.operating_alpha_rad = models::steady_point_for_demand(c.plant, traction_limits(c.actuator), c.plant.base.speed_m_per_s,
                                                           o.point.demand_N)
                               .alpha_rad;
-  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(c, o.operating_alpha_rad));
+  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(c, gain, o.operating_alpha_rad));
   o.gain_margin_dB = std::min(o.gain_margin_trim_dB, o.gain_margin_op_dB);
   o.phase_margin_deg = std::min(o.phase_margin_trim_deg, o.phase_margin_op_deg);
 }
@@ -135,7 +135,7 @@ SpecOutcome run_spec_point(const Config& config, const SpecPoint& point, const S
     o.peak_current_A = summary.peak_abs_current_A;
     o.stop_contact = c.actuator.hard_stops && (summary.peak_alpha_rad >= c.actuator.angle_max_rad ||
                                                summary.min_alpha_rad <= c.actuator.angle_min_rad);
-    if (!point.braking) judge_margins(o, c);
+    if (!point.braking) judge_margins(o, c, r.setup.input_gain);
     judge(o, spec, c.plant.motor.model == models::MotorModel::kDc ? c.plant.motor.current_limit_A : 0.0);
   } catch (const std::exception& e) {
     o.error = e.what();
