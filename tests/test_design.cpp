@@ -146,6 +146,9 @@ TEST_CASE("the input gain table: linear between its points, held beyond, and ref
   CHECK_THROWS_WITH(make_setup(c), Catch::Contains("must have the same shape"));
   set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0, -1.0}});
   CHECK_THROWS_WITH(make_setup(c), Catch::Contains("controller.input_gain = -1 at a demand of 10 N: must be > 0"));
+  Config gains_only = load_config(kHighFidelity, {});  // a table with no demands at all
+  set_value(gains_only, "controller.input_gain", aero::NumberMatrix{{1.0, 2.0}});
+  CHECK_THROWS_WITH(make_setup(gains_only), Catch::Contains("(0 rows of 0) and controller.input_gain (1 rows of 2)"));
   set_value(c, "controller.input_gain_demand_N", aero::NumberMatrix{{0.0, 10.0}, {0.0, 20.0}});
   set_value(c, "controller.input_gain", aero::NumberMatrix{{1.0, 2.0}, {1.0, 2.0}});
   CHECK_THROWS_WITH(make_setup(c), Catch::Contains("several rows need controller.type = \"scheduled\""));

@@ -150,10 +150,11 @@ std::optional<InputGainTable> make_input_gain(const ControllerConfig& c) {
   if (m.input_gain_demand.empty() && m.input_gain.empty()) return std::nullopt;
   if (m.input_gain_demand.size() != m.input_gain.size() ||
       (!m.input_gain.empty() && m.input_gain_demand.front().size() != m.input_gain.front().size())) {
+    const auto row_length = [](const NumberMatrix& x) { return x.empty() ? std::size_t{0} : x.front().size(); };
     throw ConfigError(fmt::format("controller.input_gain_demand_N ({} rows of {}) and controller.input_gain ({} rows of {}) "
                                   "must have the same shape",
-                                  m.input_gain_demand.size(), m.input_gain_demand.front().size(), m.input_gain.size(),
-                                  m.input_gain.empty() ? 0 : m.input_gain.front().size()));
+                                  m.input_gain_demand.size(), row_length(m.input_gain_demand), m.input_gain.size(),
+                                  row_length(m.input_gain)));
   }
   InputGainTable t;
   if (m.input_gain.size() > 1) {

@@ -91,19 +91,19 @@ void check_input_gain(const LoopSpec& spec) {
   require_loop(!g.rows.empty(), "the input gain table has no rows");
   if (g.rows.size() > 1 || !g.schedule_points.empty()) {
     require_loop(g.schedule_points.size() == g.rows.size(),
-            fmt::format("the input gain table has {} rows for {} schedule points", g.rows.size(), g.schedule_points.size()));
+                 fmt::format("the input gain table has {} rows for {} schedule points", g.rows.size(), g.schedule_points.size()));
     require_loop(spec.schedule.has_value(), "an input gain table with schedule points needs a scheduled controller");
     for (std::size_t i = 1; i < g.schedule_points.size(); ++i) {
       require_loop(std::isfinite(g.schedule_points[i]) && g.schedule_points[i] > g.schedule_points[i - 1],
-              "the input gain table's schedule points must be finite and strictly increasing");
+                   "the input gain table's schedule points must be finite and strictly increasing");
     }
   }
   for (const InputGainTable::Row& row : g.rows) {
     require_loop(!row.points.empty() && row.points.size() == row.gains.size(),
-            fmt::format("an input gain row has {} points and {} gains", row.points.size(), row.gains.size()));
+                 fmt::format("an input gain row has {} points and {} gains", row.points.size(), row.gains.size()));
     for (std::size_t i = 0; i < row.points.size(); ++i) {
       require_loop(std::isfinite(row.points[i]) && (i == 0 || row.points[i] > row.points[i - 1]),
-              "the input gain table's points must be finite and strictly increasing");
+                   "the input gain table's points must be finite and strictly increasing");
       require_loop(std::isfinite(row.gains[i]) && row.gains[i] > 0.0, "the input gains must be finite and > 0");
     }
   }
@@ -116,16 +116,28 @@ ControllerMatrices matrices_of(const ControllerRealization& c) {
           c.reference_feedthrough};
 }
 
+/// Where x falls among strictly increasing points: the value there is (1 − w)·v[lo] + w·v[lo + 1],
+/// or v[lo] alone (`held`) at or beyond an end (and for a single point).
+struct Bracket {
+  std::size_t lo{0};
+  double w{0.0};
+  bool held{true};
+};
+
+Bracket bracket(const std::vector<double>& p, double x) {
+  if (p.size() <= 1 || x <= p.front()) return {0, 0.0, true};
+  if (x >= p.back()) return {p.size() - 1, 0.0, true};
+  const auto hi = static_cast<std::size_t>(std::upper_bound(p.begin(), p.end(), x) - p.begin());
+  return {hi - 1, (x - p[hi - 1]) / (p[hi] - p[hi - 1]), false};
+}
+
 /// The schedule at `value`: linear between the bracketing points, held beyond the ends.
 void interpolate(const ControllerSchedule& s, double value, ControllerMatrices& out) {
-  const auto& p = s.points;
-  std::size_t hi = 1;
-  while (hi < p.size() && p[hi] < value) ++hi;
-  if (p.size() == 1 || value <= p.front()) return void(out = matrices_of(s.controllers.front()));
-  if (hi == p.size()) return void(out = matrices_of(s.controllers.back()));
-  const double w = (value - p[hi - 1]) / (p[hi] - p[hi - 1]);
-  const ControllerRealization& a = s.controllers[hi - 1];
-  const ControllerRealization& b = s.controllers[hi];
+  const Bracket at = bracket(s.points, value);
+  if (at.held) return void(out = matrices_of(s.controllers[at.lo]));
+  const double w = at.w;
+  const ControllerRealization& a = s.controllers[at.lo];
+  const ControllerRealization& b = s.controllers[at.lo + 1];
   const auto mix = [w](const auto& x, const auto& y) { return (1.0 - w) * x + w * y; };
   out.Ac = mix(a.feedback.A, b.feedback.A);
   out.Bc = mix(a.feedback.B, b.feedback.B);
@@ -638,20 +650,13 @@ StateSpace two_input_controller(const ControllerRealization& controller) {
 }
 
 double InputGainTable::Row::at(double r) const {
-  if (points.size() == 1 || r <= points.front()) return gains.front();
-  if (r >= points.back()) return gains.back();
-  const auto hi = static_cast<std::size_t>(std::upper_bound(points.begin(), points.end(), r) - points.begin());
-  const double w = (r - points[hi - 1]) / (points[hi] - points[hi - 1]);
-  return (1.0 - w) * gains[hi - 1] + w * gains[hi];
+  const Bracket b = bracket(points, r);
+  return b.held ? gains[b.lo] : (1.0 - b.w) * gains[b.lo] + b.w * gains[b.lo + 1];
 }
 
 double InputGainTable::at(double r, double s) const {
-  const std::vector<double>& p = schedule_points;
-  if (p.size() <= 1 || s <= p.front()) return rows.front().at(r);
-  if (s >= p.back()) return rows.back().at(r);
-  const auto hi = static_cast<std::size_t>(std::upper_bound(p.begin(), p.end(), s) - p.begin());
-  const double w = (s - p[hi - 1]) / (p[hi] - p[hi - 1]);
-  return (1.0 - w) * rows[hi - 1].at(r) + w * rows[hi].at(r);
+  const Bracket b = bracket(schedule_points, s);
+  return b.held ? rows[b.lo].at(r) : (1.0 - b.w) * rows[b.lo].at(r) + b.w * rows[b.lo + 1].at(r);
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {
