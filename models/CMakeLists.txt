@@ -6,6 +6,7 @@ add_library(aero_models
   src/vehicle_static_loop.cpp
   src/vehicle_parameters.cpp
   src/traction_capacity.cpp
+  src/speed_feedforward.cpp
 )
 add_library(aero::models ALIAS aero_models)
 target_include_directories(aero_models PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -141,6 +141,15 @@ std::vector<Descriptor> controller_keys() {
                                "tustin prewarp frequency (the discrete response equals the continuous one there); "
                                "0 = none",
                                "MATLAB's c2d default: no prewarp", AERO_FIELD(controller.prewarp_rad_per_s)),
+      number_parameter<Config>("controller.speed_feedforward_filter_s", "s", non_negative(),
+                               "speed feed-forward: the torque that keeps the downforce a demand needs as the speed "
+                               "changes, following the measured speed through (1 + 2 tau s)/(1 + tau s)^2 of this tau; "
+                               "0 = none",
+                               "the report's loop has none: 0", AERO_FIELD(controller.speed_feedforward_filter_s)),
+      number_parameter<Config>("controller.demand_margin", "-", interval(0.0, true, 0.1, true),
+                               "the loop aims at (1 + margin) x the demand, a margin for the rule 'never less "
+                               "traction than asked for' (steady-state error in [0, +10 %])",
+                               "the report's loop aims at the demand: 0", AERO_FIELD(controller.demand_margin)),
       matrix_parameter<Config>("controller.input_gain_demand_N", "N",
                                "input-gain compensation: demands of the table, increasing along a row (one row, or one "
                                "per controller.schedule_speeds_m_per_s entry; [] = none)",

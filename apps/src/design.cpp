@@ -156,7 +156,7 @@ GainTable input_gain_table(const Config& config) {
 }
 
 std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
-                            const std::vector<GainTable>& gain_tables) {
+                            const std::vector<GainTable>& gain_tables, const DesignTuning& shared) {
   const ControllerRealization& k = designs.front().design.controller;
   const bool scheduled = designs.size() > 1;
   std::string speeds, gains;
@@ -182,6 +182,10 @@ std::string controller_toml(const std::vector<ControllerDesign>& designs, const 
   out += fmt::format("type = \"{}\"\ngain = 1.0\n", scheduled ? "scheduled" : "state-space");
   out += "prefilter = 1.0  # integral action: the loop settles on the demand\n";
   out += "anti_windup = \"none\"\n";
+  out += fmt::format("speed_feedforward_filter_s = {}  # the torque that keeps the downforce as the speed changes\n",
+                     toml_text(shared.speed_feedforward_filter_s));
+  out += fmt::format("demand_margin = {}  # aim {} % above the demand: never less traction than asked for\n",
+                     toml_text(shared.demand_margin), 100.0 * shared.demand_margin);
   if (scheduled) out += "schedule_speeds_m_per_s = " + toml_text(NumberMatrix{speed_row}) + "\n";
   out += "ss_a = " + toml_text(rows_of(stacked(designs, part_a))) + "\n";
   out += "ss_b = " + toml_text(rows_of(stacked(designs, part_b))) + "\n";
@@ -293,6 +297,15 @@ void DesignCommand::add_to(CLI::App& app) {
                    "reference shaping: notch the demand at plant modes with damping below this (0 = none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd_->add_option("--speed-feedforward-filter", tuning_.speed_feedforward_filter_s,
+                   "speed feed-forward: time constant [s] of its speed filter, written as "
+                   "controller.speed_feedforward_filter_s (0 = none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd_->add_option("--demand-margin", tuning_.demand_margin,
+                   "the loop aims at (1 + this) x the demand, written as controller.demand_margin")
+      ->check(CLI::Range(0.0, 0.1))
+      ->capture_default_str();
   cmd_->add_flag("--no-gain-compensation{false}", tuning_.gain_compensation,
                  "no input-gain compensation of the plant's DC gain falling with the flap angle");
   cmd_->add_flag("--one-dof{false}", tuning_.two_degrees_of_freedom,
@@ -368,6 +381,10 @@ std::string DesignCommand::provenance() const {
     out += fmt::format(" --notch-damping {}", tuning_.notch_max_damping);
   }
   if (!tuning_.gain_compensation) out += " --no-gain-compensation";
+  if (tuning_.speed_feedforward_filter_s != DesignTuning{}.speed_feedforward_filter_s) {
+    out += fmt::format(" --speed-feedforward-filter {}", tuning_.speed_feedforward_filter_s);
+  }
+  if (tuning_.demand_margin != DesignTuning{}.demand_margin) out += fmt::format(" --demand-margin {}", tuning_.demand_margin);
   if (!tuning_.two_degrees_of_freedom) out += " --one-dof";
   return out;
 }
@@ -377,14 +394,16 @@ int DesignCommand::run() const {
   const std::vector<ControllerDesign> designs = this->designs(config);
   const std::string provenance = this->provenance();
   const std::vector<GainTable> gains = tuning_.gain_compensation ? gain_tables(designs, config) : std::vector<GainTable>{};
-  const std::string fragment = controller_toml(designs, provenance, gains);
+  const std::string fragment = controller_toml(designs, provenance, gains, tuning_);
   const Config designed = with_controller(config, fragment);
 
   nlohmann::json j;
   j["method"] = method_;
   j["tuning"] = {{"two_degrees_of_freedom", tuning_.two_degrees_of_freedom},
                  {"notch_max_damping", tuning_.notch_max_damping},
-                 {"gain_compensation", tuning_.gain_compensation}};
+                 {"gain_compensation", tuning_.gain_compensation},
+                 {"speed_feedforward_filter_s", tuning_.speed_feedforward_filter_s},
+                 {"demand_margin", tuning_.demand_margin}};
   j["points"] = nlohmann::json::array();
   for (const ControllerDesign& d : designs) {
     Config at = designed;

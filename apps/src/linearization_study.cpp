@@ -230,7 +230,7 @@ StudyPoint evaluate_with(const Config& config, std::size_t index, const std::vec
     p.message = e.what();
     return p;
   }
-  if (setup.closed_loop) setup.demand_N = demand_step(config.scenario.demand_step_N);
+  if (setup.closed_loop) setup.demand_N = loop_reference(config, config.scenario.demand_step_N);
   p.closed_form_difference = closed_form_difference(config, setup);
   set_margins(setup, p);
   {

@@ -5,6 +5,7 @@
 #include "aero/core/closed_loop.hpp"
 #include "aero/core/controllers.hpp"
 #include "aero/core/open_loop.hpp"
+#include "aero/models/speed_feedforward.hpp"
 #include "aero/models/vehicle_plant.hpp"
 #include "aero/models/vehicle_system.hpp"
 #include "aero/solvers/registry.hpp"
@@ -265,7 +266,44 @@ void check_torque_limit(const Config& config, const ScenarioSetup& s) {
 
 }  // namespace
 
+namespace {
+
+NumberMatrix to_rows(const Matrix& m) {
+  NumberMatrix rows(static_cast<std::size_t>(m.rows()));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) rows[static_cast<std::size_t>(i)].push_back(m(i, j));
+  }
+  return rows;
+}
+
+}  // namespace
+
+Config with_schedule_held(const Config& config, double speed_m_per_s) {
+  if (config.controller.type != ControllerType::kScheduled) return config;
+  const ControllerRealization held = controller_at(make_schedule(config.controller), speed_m_per_s);
+  Config out = config;
+  StateSpaceControllerConfig& m = out.controller.state_space;
+  out.controller.type = ControllerType::kStateSpace;
+  out.controller.gain = 1.0;  // the realisation carries it
+  m.a = to_rows(held.feedback.A);
+  m.b = to_rows(held.feedback.B);
+  m.c = to_rows(held.feedback.C);
+  m.d = held.feedback.D(0, 0);
+  m.br = held.reference_input.size() > 0 ? to_rows(held.reference_input) : NumberMatrix{};
+  m.dr = held.reference_feedthrough;
+  m.schedule_speeds.clear();
+  if (const std::optional<InputGainTable> gain = make_input_gain(config.controller)) {
+    const InputGainTable::Row row = gain->held_at(speed_m_per_s).rows.front();
+    m.input_gain_demand = {row.points};
+    m.input_gain = {row.gains};
+  }
+  return out;
+}
+
 ScenarioSetup make_setup(const Config& config) {
+  if (config.controller.speed_feedforward_filter_s > 0.0 && config.controller.type == ControllerType::kScheduled) {
+    return make_setup(with_schedule_held(config, config.plant.base.speed_m_per_s));
+  }
   ScenarioSetup s;
   const models::VehiclePlantParameters& p = config.plant;
   s.layout = models::vehicle_layout(p);
@@ -294,12 +332,16 @@ ScenarioSetup make_setup(const Config& config) {
     throw ConfigError(fmt::format("controller.type = \"{}\": the controller is improper", to_string(config.controller.type)));
   }
   s.prefilter = resolve_prefilter(config, s);
-  s.demand_N = demand_step(config.scenario.demand_step_N);
+  s.demand_N = loop_reference(config, config.scenario.demand_step_N);
   return s;
 }
 
 std::function<double(double)> demand_step(double demand_N) {
   return [demand_N](double t) { return t >= 0.0 ? demand_N : 0.0; };
+}
+
+std::function<double(double)> loop_reference(const Config& config, double demand_N) {
+  return demand_step((1.0 + config.controller.demand_margin) * demand_N);
 }
 
 namespace {
@@ -367,6 +409,10 @@ ClosedLoop closed_loop_problem(const Config& config, const ScenarioSetup& setup,
   spec.discretization = config.controller.discretization;
   spec.prewarp_rad_per_s = config.controller.prewarp_rad_per_s;
   if (models::has_time_varying_inputs(config.plant)) spec.exogenous = scenario_exogenous(config, setup, nonlinear);
+  if (config.controller.speed_feedforward_filter_s > 0.0) {
+    spec.feedforward = models::speed_feedforward(config.plant, traction_limits(config.actuator),
+                                                 config.controller.speed_feedforward_filter_s);
+  }
   if (config.actuator.torque_limit_N_m > 0.0) {
     // The limit is on the absolute motor torque; the linear plant works in deviations from τ₀.
     spec.input_limits = torque_limits(config.actuator.torque_limit_N_m, nonlinear ? 0.0 : setup.trim.torque_N_m);

@@ -66,10 +66,8 @@ void judge(SpecOutcome& o, const Specification& s, double current_limit_A) {
               "steady-state error");
   add_failure(o, o.stop_contact, "hard stop");
   add_failure(o, current_limit_A > 0.0 && o.peak_current_A > current_limit_A, "current");
-  if (!o.point.braking) {
-    add_failure(o, !(o.gain_margin_dB >= s.gain_margin_min_dB), "gain margin");
-    add_failure(o, !(o.phase_margin_deg >= s.phase_margin_min_deg), "phase margin");
-  }
+  add_failure(o, !(o.gain_margin_dB >= s.gain_margin_min_dB), "gain margin");
+  add_failure(o, !(o.phase_margin_deg >= s.phase_margin_min_deg), "phase margin");
 }
 
 /// GM [dB] and PM [deg] of the configured loop (PM −inf when the loop is unstable).
@@ -95,6 +93,22 @@ void judge_margins(SpecOutcome& o, const Config& c, const std::optional<InputGai
                                                           o.point.demand_N)
                               .alpha_rad;
   std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(c, gain, o.operating_alpha_rad));
+  o.gain_margin_dB = std::min(o.gain_margin_trim_dB, o.gain_margin_op_dB);
+  o.phase_margin_deg = std::min(o.phase_margin_trim_deg, o.phase_margin_op_deg);
+}
+
+/// Braking: the loop at the trim the run starts from and where its window ends — the plant
+/// re-trimmed at the speed and flap angle reached, the controller as it runs there (held at the
+/// start speed with the speed feed-forward, make_setup; else scheduled at the end speed).
+void judge_braking_margins(SpecOutcome& o, const Config& c, double end_speed_m_per_s, double end_alpha_rad) {
+  std::tie(o.gain_margin_trim_dB, o.phase_margin_trim_deg) = margins_dB_deg(c);
+  Config end = c.controller.speed_feedforward_filter_s > 0.0 ? with_schedule_held(c, c.plant.base.speed_m_per_s) : c;
+  end.plant.vehicle.speed_profile = models::SpeedProfile::kConstant;
+  end.plant.base.speed_m_per_s = end_speed_m_per_s;
+  validate_config(end);
+  o.operating_alpha_rad = end_alpha_rad;
+  const std::optional<InputGainTable> gain = make_setup(end).input_gain;
+  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(end, gain, end_alpha_rad));
   o.gain_margin_dB = std::min(o.gain_margin_trim_dB, o.gain_margin_op_dB);
   o.phase_margin_deg = std::min(o.phase_margin_trim_deg, o.phase_margin_op_deg);
 }
@@ -135,7 +149,12 @@ SpecOutcome run_spec_point(const Config& config, const SpecPoint& point, const S
     o.peak_current_A = summary.peak_abs_current_A;
     o.stop_contact = c.actuator.hard_stops && (summary.peak_alpha_rad >= c.actuator.angle_max_rad ||
                                                summary.min_alpha_rad <= c.actuator.angle_min_rad);
-    if (!point.braking) judge_margins(o, c, r.setup.input_gain);
+    if (point.braking) {
+      const PlantRun& run = r.runs.front();
+      judge_braking_margins(o, c, run.signal("speed").back(), run.signal("alpha").back());
+    } else {
+      judge_margins(o, c, r.setup.input_gain);
+    }
     judge(o, spec, c.plant.motor.model == models::MotorModel::kDc ? c.plant.motor.current_limit_A : 0.0);
   } catch (const std::exception& e) {
     o.error = e.what();

@@ -43,6 +43,7 @@ struct LoopConstants {
   DiscreteStateSpace discrete;
   [[nodiscard]] bool sampled() const { return sample_time_s > 0.0; }
   std::optional<InputGainTable> input_gain;
+  std::function<double(double, double)> feedforward;
 };
 
 /// The controller's matrices now: the constant ones, or the schedule's at the current variable.
@@ -265,6 +266,7 @@ LoopConstants make_constants(const LoopSpec& given) {
   k.exogenous = spec.exogenous;
   k.schedule = spec.schedule;
   k.input_gain = spec.input_gain;
+  k.feedforward = spec.feedforward;
   set_limits(spec, k);
   set_sampling(spec, k);
   k.bc_saturated = (1.0 - k.k_aw * k.Dc) * k.Bc.col(0);
@@ -331,6 +333,7 @@ class ClosedLoopSystem final : public OdeSystem {
       gain_ = k_.input_gain->at(r, schedule_value());
       v *= gain_;
     }
+    if (k_.feedforward && !k_.sampled()) v += k_.feedforward(t, r);
     double applied = v;
     bool saturated = false;
     if (k_.limited) {
@@ -556,7 +559,9 @@ void ClosedLoopSystem::initialize(double t0, VectorConstRef z0) {
 
 std::shared_ptr<const LinearStructure> ClosedLoopSystem::linear_structure() const {
   // An LTI loop in r alone: a linear plant, no exogenous inputs, no limits.
-  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule || k_.input_gain) return nullptr;
+  if (!plant_->is_linear() || k_.exogenous || k_.limited || k_.schedule || k_.input_gain || k_.feedforward) {
+    return nullptr;
+  }
   ClosedLoopSystem probe(*this);
   const int n = k_.n;
   const int nc = k_.nc;
@@ -594,7 +599,8 @@ void ClosedLoopSystem::sample_update(double t, VectorRef z) {
     xc_next_.noalias() += d_.Gamma * w_;
     z.segment(k_.n, nc) = xc_next_;
   }
-  z[k_.n + nc] = k_.input_gain ? k_.input_gain->at(s.reference, schedule_value()) * v : v;
+  if (k_.input_gain) v *= k_.input_gain->at(s.reference, schedule_value());
+  z[k_.n + nc] = k_.feedforward ? v + k_.feedforward(t, s.reference) : v;
 }
 
 std::vector<SignalInfo> ClosedLoopSystem::signals() const {
@@ -637,7 +643,8 @@ ClosedLoop make_closed_loop(const LoopSpec& spec) {
   auto system = std::make_unique<ClosedLoopSystem>(std::move(constants), spec.plant->clone(), spec.limit_events);
   // A loop without limits, exogenous inputs, schedule and input gain may have a fixed-size kernel from its plant.
   // A sampled loop keeps the general evaluation (its held output and sample updates).
-  if (!spec.input_limits && !spec.exogenous && !spec.schedule && !spec.input_gain && !(spec.sample_time_s > 0.0)) {
+  if (!spec.input_limits && !spec.exogenous && !spec.schedule && !spec.input_gain && !spec.feedforward &&
+      !(spec.sample_time_s > 0.0)) {
     system->use_kernel(spec.plant->static_loop(spec));
   }
   loop.problem = make_problem(std::move(system));
@@ -657,6 +664,16 @@ double InputGainTable::Row::at(double r) const {
 double InputGainTable::at(double r, double s) const {
   const Bracket b = bracket(schedule_points, s);
   return b.held ? rows[b.lo].at(r) : (1.0 - b.w) * rows[b.lo].at(r) + b.w * rows[b.lo + 1].at(r);
+}
+
+InputGainTable InputGainTable::held_at(double schedule_value) const {
+  std::vector<double> points;
+  for (const Row& row : rows) points.insert(points.end(), row.points.begin(), row.points.end());
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  Row held{points, {}};
+  for (const double r : points) held.gains.push_back(at(r, schedule_value));
+  return InputGainTable{{held}, {}};
 }
 
 ControllerRealization controller_at(const ControllerSchedule& schedule, double value) {

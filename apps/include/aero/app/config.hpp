@@ -72,6 +72,12 @@ struct ControllerConfig {
   Discretization discretization{Discretization::kZoh};
   /// Tustin prewarp frequency ω_p [rad/s]; 0 = none (MATLAB's c2d default: no prewarp).
   double prewarp_rad_per_s{0.0};
+  /// Speed feed-forward (models/speed_feedforward.hpp): the time constant τ [s] of the filter
+  /// H(s) = (1 + 2τs)/(1 + τs)² on the measured speed; 0 = none (the report's loop has none).
+  double speed_feedforward_filter_s{0.0};
+  /// The loop aims at (1 + demand_margin)·demand [-]: a margin for the report's rule "never less
+  /// traction than asked for" against what is left of a transient; 0 = none (the report's loop).
+  double demand_margin{0.0};
 };
 
 struct ActuatorConfig {

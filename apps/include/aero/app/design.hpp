@@ -49,6 +49,14 @@ struct DesignTuning {
   double notch_max_damping{0.05};
   /// Input-gain compensation on the flap angle (input_gain_table); false = none.
   bool gain_compensation{true};
+  /// controller.speed_feedforward_filter_s [s] written with the controller: the speed
+  /// feed-forward that carries the car through braking (3 ms: the torque's peak at braking onset
+  /// stays below 10 A; README, "Braking"); 0 = none.
+  double speed_feedforward_filter_s{0.003};
+  /// controller.demand_margin [-] written with the controller: the body-mode ring a step leaves
+  /// reaches 0.16 % of a 20 N demand when a braking run's window ends; 0.5 % keeps the traction
+  /// above the demand there (the spec's "never less than asked for"); 0 = none.
+  double demand_margin{0.005};
 };
 
 /// The input-gain table that undoes the fall of the plant's DC gain toward the lift maximum,
@@ -96,9 +104,11 @@ struct ControllerDesign {
 
 /// The [controller] fragment for `design`, with a header naming how it was made: type
 /// "state-space" for one design, "scheduled" on the designs' speeds for several (which must share
-/// their state coordinates).
+/// their state coordinates). `shared` gives the settings every point shares (the speed
+/// feed-forward's filter, the demand margin).
 [[nodiscard]] std::string controller_toml(const std::vector<ControllerDesign>& designs, const std::string& provenance,
-                                          const std::vector<GainTable>& gain_tables = {});
+                                          const std::vector<GainTable>& gain_tables = {},
+                                          const DesignTuning& shared = DesignTuning{});
 
 /// One numeric knob of DesignTuning as the command line names it.
 struct TuningKnob {

@@ -76,10 +76,22 @@ struct ScenarioSetup {
 [[nodiscard]] models::TractionLimits traction_limits(const ActuatorConfig& actuator);
 
 /// Trim, linearise, build the loop. Throws ConfigError / std::runtime_error with a clear message.
+/// With the speed feed-forward on (controller.speed_feedforward_filter_s > 0) a scheduled
+/// controller is held at vehicle.speed_m_per_s, the speed the demand is set at
+/// (with_schedule_held): the feed-forward carries the car through the speed change, and
+/// re-scheduling the feedback under it would move the controller's equilibrium faster than its
+/// observer follows (README, "Braking").
 [[nodiscard]] ScenarioSetup make_setup(const Config& config);
+
+/// The configuration with a scheduled controller replaced by the state-space controller the
+/// schedule gives at `speed_m_per_s` (controller.gain folded in) and the input-gain table by its
+/// row there; any other controller unchanged.
+[[nodiscard]] Config with_schedule_held(const Config& config, double speed_m_per_s);
 
 /// r(t) of a demand step of `demand_N` at t = 0 (ScenarioSetup::demand_N).
 [[nodiscard]] std::function<double(double t)> demand_step(double demand_N);
+/// The loop's reference for a demand step: (1 + controller.demand_margin)·demand_N from t = 0.
+[[nodiscard]] std::function<double(double t)> loop_reference(const Config& config, double demand_N);
 
 /// The problems of the selected plants, in the order nonlinear, linear.
 [[nodiscard]] std::vector<ScenarioProblem> build_scenario(const Config& config, const ScenarioSetup& setup,

@@ -9,8 +9,9 @@
 // Each point passes when, on the nonlinear plant,
 //   rise time (10-90 %) ≤ 0.4 s, settling (2 %) ≤ 1 s, steady-state error in [0, +10 %] of the
 //   demand (never less traction than asked for), no hard-stop contact, |i| within the motor's
-//   current limit, and the loop linearised at that speed (constant-speed points) has gain margin
-//   ≥ 6 dB and phase margin ≥ 40°.
+//   current limit, and the loop linearised where the step starts and where it ends (constant speed:
+//   the steady state delivering the demand; braking: the speed and flap angle the window ends at)
+//   has gain margin ≥ 6 dB and phase margin ≥ 40°.
 #pragma once
 
 #include "aero/app/config.hpp"
@@ -53,14 +54,15 @@ struct SpecOutcome {
   double peak_current_A{0.0};
   bool stop_contact{false};
   /// The margins judged: the worse of those at the trim (where the step starts) and at the
-  /// operating point it settles at. NaN for braking points (no single operating point).
+  /// operating point it settles at (braking: where its window ends).
   double gain_margin_dB{0.0};
   double phase_margin_deg{0.0};
   double gain_margin_trim_dB{0.0};   ///< Of the loop linearised at the trim.
   double phase_margin_trim_deg{0.0};
   /// The operating point: the flap angle of the steady state delivering the demand
-  /// (steady_point_for_demand), the plant linearised there and the controller as scheduled there
-  /// (its input gain k(r, v) folded into the loop gain).
+  /// (steady_point_for_demand; braking: the flap angle at the end of the window, at the speed
+  /// reached), the plant linearised there and the controller as it runs there (its input gain
+  /// k(r, v) folded into the loop gain).
   double operating_alpha_rad{0.0};
   double gain_margin_op_dB{0.0};
   double phase_margin_op_deg{0.0};

@@ -4,6 +4,7 @@
 //              (−)▲                                                      │
 //                 └──────────────────────── H ◄─────────────────────────┘
 //   e = F·r − H·y,  controller  x_c' = A_c x_c + B_c e + B_r r,  v = C_c x_c + D_c e + D_r r,
+// (optionally v := k(r, s)·v + ff(t, r): an input gain, and a feed-forward of known signals),
 // with plant and controller states in one vector z = [x; x_c], so any integrator solves the loop.
 // An optional limit clamps the applied input, u_c = clamp(u_trim,c + v, min, max), with a choice
 // of anti-windup for the controller's states, and events at the saturation boundaries.
@@ -95,6 +96,9 @@ struct InputGainTable {
   /// one speed over-compensates at a higher one.
   std::vector<double> schedule_points;
   [[nodiscard]] double at(double r, double schedule_value = 0.0) const;
+  /// The table at one value of the schedule's variable, as a single row on the union of the rows'
+  /// points (k(r, s) is piecewise linear in r between them, so the row reproduces it exactly).
+  [[nodiscard]] InputGainTable held_at(double schedule_value) const;
 };
 
 /// The scheduled controller at one value of its variable (as the loop interpolates it).
@@ -121,6 +125,12 @@ struct LoopSpec {
   std::optional<ControllerSchedule> schedule;
   /// Optional input-gain compensation of the controller's output, scheduled on r.
   std::optional<InputGainTable> input_gain;
+  /// Optional feed-forward ff(t, r) added to the controller's output after the input gain and
+  /// before the limit [units of the controlled input, a deviation from u_trim]: a function of
+  /// time and the reference only (e.g. of the exogenous inputs' known course, as a model-based
+  /// speed feed-forward is), so it adds nothing to the loop's Jacobian. Sampled, it is evaluated
+  /// at the sample instants and held with the controller's output. Must be stateless.
+  std::function<double(double t, double r)> feedforward;
   double prefilter{1.0};           ///< F.
   double feedback_gain{1.0};       ///< H.
   std::function<double(double t)> reference;  ///< r(t).
