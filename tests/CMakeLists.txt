@@ -76,7 +76,7 @@ target_link_libraries(test_vehicle PRIVATE aero::models)
 
 # Issue 15: the traction capacity against closed forms and, on configs/high-fidelity.toml (read by
 # the driver's configuration loader), against the plant's own Newton steady state.
-aero_add_test_exe(test_capacity test_traction_capacity.cpp)
+aero_add_test_exe(test_capacity test_traction_capacity.cpp test_speed_feedforward.cpp)
 target_link_libraries(test_capacity PRIVATE aero::app aero::models)
 target_compile_definitions(test_capacity PRIVATE AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -182,6 +182,48 @@ TEST_CASE("the input gain table on (demand, speed): linear in r along each row, 
   CHECK(t.at(5.0, 10.0) == Approx(1.5));   // held below the first speed
   CHECK(t.at(5.0, 70.0) == Approx(1.25));  // and above the last
   CHECK(t.at(30.0, 30.0) == Approx(2.0));
+  // Held at one speed: one row on the union of the rows' points, the same k(r) there.
+  const aero::InputGainTable held = t.held_at(30.0);
+  REQUIRE(held.rows.size() == 1);
+  CHECK(held.schedule_points.empty());
+  CHECK(held.rows.front().points == std::vector<double>{0.0, 10.0, 20.0});
+  for (const double r : {-1.0, 0.0, 2.5, 5.0, 10.0, 15.0, 20.0, 30.0}) CHECK(held.at(r) == Approx(t.at(r, 30.0)));
+}
+
+TEST_CASE("a schedule held at the speed it runs at, and the speed feed-forward at constant speed, change nothing",
+          "[design][feedforward]") {
+  // At constant speed the held schedule is the schedule at the measured speed, and the speed
+  // feed-forward is zero: the traction of the three loops agrees to the integrator's tolerance.
+  Config base = load_config(kHighFidelity, {"road.profile=flat", "vehicle.speed_profile=constant",
+                                            "vehicle.speed_m_per_s=45", "scenario.demand_step_N=5",
+                                            "scenario.t_end_s=1.5"});
+  Config at = base;
+  std::vector<ControllerDesign> designs;
+  const aero::Vector scaling = aero::balancing_scaling(traction_plant(base));
+  for (const double v : {40.0, 50.0}) {
+    at.plant.base.speed_m_per_s = v;
+    designs.push_back(design_controller(at, DesignTuning{}, scaling));
+  }
+  DesignTuning plain;
+  plain.speed_feedforward_filter_s = 0.0;
+  const Config scheduled = with_fragment(base, controller_toml(designs, "test", {}, plain));
+  const Config held = with_schedule_held(scheduled, 45.0);
+  CHECK(held.controller.type == aero::ControllerType::kStateSpace);
+  Config fed = scheduled;
+  fed.controller.speed_feedforward_filter_s = 0.003;
+  const auto traction = [](const Config& c) {
+    return run_scenario(c, PlantSelection::kNonlinear).runs.front().signal("traction");
+  };
+  const std::vector<double> y_scheduled = traction(scheduled);
+  for (const Config& c : {held, fed}) {
+    const std::vector<double> y = traction(c);
+    REQUIRE(y.size() == y_scheduled.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < y.size(); ++i) worst = std::max(worst, std::abs(y[i] - y_scheduled[i]));
+    CHECK(worst < 1e-6 * 5.0);
+  }
+  // The design's 0.5 % margin: the loop's equilibrium lies there.
+  CHECK(run_scenario(scheduled, PlantSelection::kNonlinear).final_value.front() == Approx(5.0 * 1.005).epsilon(1e-9));
 }
 
 TEST_CASE("the design's input gain table undoes the DC gain's fall toward the lift maximum", "[design]") {
@@ -208,7 +250,8 @@ TEST_CASE("the tuned schedule (configs/high-fidelity-design.args) meets the spec
   // The design `make run` makes, through the command line itself, then the specification judged on
   // the nonlinear car (rise, settling, steady-state error, stops, current, margins at the trim and
   // at the operating point) at a representative set of envelope points: the slowest and fastest
-  // speed, one between design speeds of different tuning, each demand size.
+  // speed, one between design speeds of different tuning, each demand size, and both braking runs
+  // from 60 m/s (the speed feed-forward and the demand margin the design writes).
   std::ifstream in(std::string(AERO_SOURCE_DIR) + "/configs/high-fidelity-design.args");
   std::stringstream knobs;
   knobs << in.rdbuf();
@@ -231,13 +274,12 @@ TEST_CASE("the tuned schedule (configs/high-fidelity-design.args) meets the spec
   const Config designed = with_fragment(load_config(kHighFidelity, {}), fragment.str());
   CHECK(designed.controller.type == aero::ControllerType::kScheduled);
 
-  SpecStudyOptions options;
-  options.braking_demands_N = {};
+  SpecStudyOptions options;  // braking from 60 m/s: 1 N and 5 N
   const Specification spec;
   int checked = 0;
   for (const SpecPoint& p : spec_points(designed, options)) {
     const double fraction = p.demand_N / p.capacity_N;
-    const bool wanted = (p.speed_m_per_s == 20.0 && fraction == 0.5) || (p.speed_m_per_s == 35.0 && fraction == 0.5) ||
+    const bool wanted = p.braking || (p.speed_m_per_s == 20.0 && fraction == 0.5) || (p.speed_m_per_s == 35.0 && fraction == 0.5) ||
                         (p.speed_m_per_s == 40.0 && p.demand_N == 1.0) ||
                         (p.speed_m_per_s == 50.0 && fraction == 0.25) || (p.speed_m_per_s == 60.0 && fraction == 0.5);
     if (!wanted) continue;
@@ -255,6 +297,6 @@ TEST_CASE("the tuned schedule (configs/high-fidelity-design.args) meets the spec
     CHECK(o.phase_margin_op_deg >= spec.phase_margin_min_deg);
     ++checked;
   }
-  CHECK(checked == 5);
+  CHECK(checked == 7);
   std::filesystem::remove_all(dir);
 }

@@ -374,3 +374,44 @@ TEST_CASE("analyze reports the sampled loop's stability, the same from transfer-
   }
   CHECK_FALSE(analyze_loop(Config{}).sampled.has_value());
 }
+
+TEST_CASE("a feed-forward adds to the controller's output: continuous, and held at the samples", "[sampled][feedforward]") {
+  // x' = -a x + b u with a controller whose output is zero: the plant sees ff(t, r) = r·t alone.
+  // Continuous: x(t) = b r (t/a - (1 - e^{-at})/a²). Sampled every T: u = r·t_k held, so
+  // x_{k+1} = e^{-aT} x_k + b (1 - e^{-aT})/a · r·t_k.
+  const double a = 2.0, b = 3.0, r = 0.7, t = 0.05;
+  StateSpace plant;
+  plant.A = Matrix::Constant(1, 1, -a);
+  plant.B = Matrix::Constant(1, 1, b);
+  plant.C = Matrix::Constant(1, 1, 1.0);
+  plant.D = Matrix::Zero(1, 1);
+  LoopSpec spec;
+  spec.plant = make_plant(to_control_system(plant), true);
+  spec.x_trim = Vector::Zero(1);
+  spec.u_trim = Vector::Zero(1);
+  spec.controller.A = Matrix::Constant(1, 1, -1.0);
+  spec.controller.B = Matrix::Constant(1, 1, 1.0);
+  spec.controller.C = Matrix::Zero(1, 1);
+  spec.controller.D = Matrix::Zero(1, 1);
+  spec.reference = [r](double) { return r; };
+  spec.feedforward = [](double time, double reference) { return reference * time; };
+  const auto integrator = solvers::make_integrator("cvode-bdf");
+  const ClosedLoop continuous = make_closed_loop(spec);
+  CHECK_FALSE(continuous.problem.system()->linear_structure());  // ff(t) is not an LTI input
+  const IntegratorResult c = integrator->integrate(continuous.problem, 0.0, continuous.z0, tight(sample_grid(t, 40), 0.0));
+  REQUIRE(c.ok());
+  for (std::size_t k = 0; k < c.t.size(); ++k) {
+    const double time = c.t[k];
+    CHECK_THAT(c.x[k][0], WithinAbs(b * r * (time / a - (1.0 - std::exp(-a * time)) / (a * a)), 1e-9));
+  }
+  spec.sample_time_s = t;
+  const ClosedLoop sampled = make_closed_loop(spec);
+  const IntegratorResult s = integrator->integrate(sampled.problem, 0.0, sampled.z0, tight(sample_grid(t, 40), 0.0));
+  REQUIRE(s.ok());
+  double x = 0.0;
+  for (std::size_t k = 0; k < s.t.size(); ++k) {
+    CHECK_THAT(s.x[k][0], WithinAbs(x, 1e-8));  // rtol 1e-10 over 40 restarts at the samples
+    x = std::exp(-a * t) * x + b * (1.0 - std::exp(-a * t)) / a * r * s.t[k];
+  }
+  CHECK(s.x.back()[0] > 1.0);  // the runs are not trivially zero
+}
