@@ -405,6 +405,13 @@ class ClosedLoopSystem final : public OdeSystem {
       out[i] = sum + b[i] * w + br[i] * r;
     }
   }
+  /// Sampled: the feed-forward held over [t_k, t_k + T], extrapolated to the middle of the
+  /// interval from its last two samples, ff(t_k) + ½·(ff(t_k) − ff(t_k − T)): the zero-order hold
+  /// otherwise delays a changing feed-forward by T/2 on average.
+  [[nodiscard]] double held_feedforward(double t, double r) const {
+    const double now = k_.feedforward(t, r);
+    return now + 0.5 * (now - k_.feedforward(t - k_.sample_time_s, r));
+  }
   [[nodiscard]] bool clamped() const {
     return k_.anti_windup == AntiWindup::kClamp && (clamped_high_ || clamped_low_);
   }
@@ -600,7 +607,7 @@ void ClosedLoopSystem::sample_update(double t, VectorRef z) {
     z.segment(k_.n, nc) = xc_next_;
   }
   if (k_.input_gain) v *= k_.input_gain->at(s.reference, schedule_value());
-  z[k_.n + nc] = k_.feedforward ? v + k_.feedforward(t, s.reference) : v;
+  z[k_.n + nc] = k_.feedforward ? v + held_feedforward(t, s.reference) : v;
 }
 
 std::vector<SignalInfo> ClosedLoopSystem::signals() const {

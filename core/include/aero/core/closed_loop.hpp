@@ -129,7 +129,9 @@ struct LoopSpec {
   /// before the limit [units of the controlled input, a deviation from u_trim]: a function of
   /// time and the reference only (e.g. of the exogenous inputs' known course, as a model-based
   /// speed feed-forward is), so it adds nothing to the loop's Jacobian. Sampled, it is evaluated
-  /// at the sample instants and held with the controller's output. Must be stateless.
+  /// at the sample instants and held with the controller's output, extrapolated to the middle of
+  /// the hold from its last two samples, ff(t_k) + ½·(ff(t_k) − ff(t_k − T)) (a zero-order hold
+  /// delays a ramp by T/2). Must be stateless.
   std::function<double(double t, double r)> feedforward;
   double prefilter{1.0};           ///< F.
   double feedback_gain{1.0};       ///< H.
