@@ -375,10 +375,11 @@ TEST_CASE("analyze reports the sampled loop's stability, the same from transfer-
   CHECK_FALSE(analyze_loop(Config{}).sampled.has_value());
 }
 
-TEST_CASE("a feed-forward adds to the controller's output: continuous, and held at the samples", "[sampled][feedforward]") {
+TEST_CASE("a feed-forward adds to the controller's output: continuous, and held mid-interval at the samples", "[sampled][feedforward]") {
   // x' = -a x + b u with a controller whose output is zero: the plant sees ff(t, r) = r·t alone.
-  // Continuous: x(t) = b r (t/a - (1 - e^{-at})/a²). Sampled every T: u = r·t_k held, so
-  // x_{k+1} = e^{-aT} x_k + b (1 - e^{-aT})/a · r·t_k.
+  // Continuous: x(t) = b r (t/a - (1 - e^{-at})/a²). Sampled every T: u is held at the
+  // feed-forward extrapolated to the middle of the hold from its last two samples, which for the
+  // ramp is exact, u_k = r·(t_k + T/2), so x_{k+1} = e^{-aT} x_k + b (1 - e^{-aT})/a · r·(t_k + T/2).
   const double a = 2.0, b = 3.0, r = 0.7, t = 0.05;
   StateSpace plant;
   plant.A = Matrix::Constant(1, 1, -a);
@@ -411,7 +412,7 @@ TEST_CASE("a feed-forward adds to the controller's output: continuous, and held 
   double x = 0.0;
   for (std::size_t k = 0; k < s.t.size(); ++k) {
     CHECK_THAT(s.x[k][0], WithinAbs(x, 1e-8));  // rtol 1e-10 over 40 restarts at the samples
-    x = std::exp(-a * t) * x + b * (1.0 - std::exp(-a * t)) / a * r * s.t[k];
+    x = std::exp(-a * t) * x + b * (1.0 - std::exp(-a * t)) / a * r * (s.t[k] + 0.5 * t);
   }
   CHECK(s.x.back()[0] > 1.0);  // the runs are not trivially zero
 }
