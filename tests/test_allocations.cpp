@@ -73,7 +73,10 @@ std::vector<Case> cases() {
           {"seed closed loop with hard stops", stops},
           {"seed open loop", open_loop},
           {"high-fidelity closed loop", high_fidelity()},
-          {"high-fidelity open loop", high_fidelity({"controller.type=\"none\""})}};
+          {"high-fidelity open loop", high_fidelity({"controller.type=\"none\""})},
+          // braking from 0.2 s, so the evaluations at 0.5 s are inside it, with the speed feed-forward
+          {"high-fidelity closed loop braking with the speed feed-forward",
+           high_fidelity({"controller.speed_feedforward_filter_s=0.003", "vehicle.braking_start_s=0.2"})}};
 }
 
 }  // namespace

@@ -11,29 +11,6 @@ namespace {
 using Slope = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
 using Partials = Eigen::AutoDiffScalar<Eigen::Vector2d>;
 
-/// One kink of v(t): the slope changes by `change` [m/s²] at `time` [s].
-struct Kink {
-  double time_s;
-  double change_m_per_s2;
-};
-
-/// The kinks of the scenario's v(t): braking start and end (none when the speed is constant).
-std::vector<Kink> speed_kinks(const VehiclePlantParameters& p) {
-  const double t_end = braking_end_s(p);
-  if (!std::isfinite(t_end)) return {};
-  const double a = p.vehicle.deceleration_m_per_s2;
-  return {{p.vehicle.braking_start_s, -a}, {t_end, a}};
-}
-
-/// v̇ of the piecewise-linear v(t) at t (the slope after a kink at t itself).
-double speed_rate(const VehiclePlantParameters& p, double t_s) {
-  double rate = 0.0;
-  for (const Kink& k : speed_kinks(p)) {
-    if (t_s >= k.time_s) rate += k.change_m_per_s2;
-  }
-  return rate;
-}
-
 }  // namespace
 
 SpeedFeedforward::SpeedFeedforward(const VehiclePlantParameters& p, const TractionLimits& limits, double filter_time_s)
@@ -47,9 +24,23 @@ SpeedFeedforward::SpeedFeedforward(const VehiclePlantParameters& p, const Tracti
   reference_downforce_N_ = layout.constants.reference_downforce_N;
   static_normal_force_N_ = layout.constants.static_normal_force_N;
   if (p.motor.model == MotorModel::kDc) current_loop_rad_per_s_ = p.motor.current_loop_bandwidth_rad_per_s;
+  const double t_end = braking_end_s(p);
+  if (std::isfinite(t_end)) {
+    const double a = p.vehicle.deceleration_m_per_s2;
+    kinks_ = {Kink{p.vehicle.braking_start_s, -a}, Kink{t_end, a}};
+    n_kinks_ = 2;
+  }
   const TractionEnvelope envelope = traction_envelope(p, limits, p.base.speed_m_per_s);
   alpha_lo_rad_ = envelope.reduction.alpha_rad;
   alpha_hi_rad_ = envelope.increase.alpha_rad;
+}
+
+double SpeedFeedforward::speed_rate(double t_s) const {
+  double rate = 0.0;
+  for (std::size_t i = 0; i < n_kinks_; ++i) {
+    if (t_s >= kinks_[i].time_s) rate += kinks_[i].change_m_per_s2;
+  }
+  return rate;
 }
 
 double SpeedFeedforward::downforce_N(double alpha_rad, double speed_m_per_s) const {
@@ -94,7 +85,8 @@ double SpeedFeedforward::angle_for(double demand_N, double speed_m_per_s) const 
 double SpeedFeedforward::filtered_speed(double t_s) const {
   const double tau = filter_time_s_;
   double v = speed_at(p_, t_s);
-  for (const Kink& k : speed_kinks(p_)) {
+  for (std::size_t i = 0; i < n_kinks_; ++i) {
+    const Kink& k = kinks_[i];
     const double u = (t_s - k.time_s) / tau;  // t'/τ
     if (!(u > 0.0)) continue;
     // ⅔·φ'/τ + φ''/6 with φ = t³e^{−t/τ}: τ·e^{−u}·(⅔·(3u² − u³) + (6u − 6u² + u³)/6).
@@ -109,9 +101,8 @@ double SpeedFeedforward::reference_angle(double t_s, double demand_N) const {
 }
 
 double SpeedFeedforward::operator()(double t_s, double demand_N) const {
-  const std::vector<Kink> kinks = speed_kinks(p_);
   const double delta = std::min(1e-4, filter_time_s_ / 20.0);
-  if (kinks.empty() || t_s + 2.0 * delta <= kinks.front().time_s) return 0.0;  // constant speed so far
+  if (n_kinks_ == 0 || t_s + 2.0 * delta <= kinks_[0].time_s) return 0.0;  // constant speed so far
   const double v0 = p_.base.speed_m_per_s;
   // α_r and its derivatives in t by five-point central differences.
   double a[5];
@@ -126,7 +117,7 @@ double SpeedFeedforward::operator()(double t_s, double demand_N) const {
   const double c = p_.motor.damping_N_m_s_per_rad;
   const double torque = inertia_kg_m2_ * accel + c * rate + hinge.value();
   const double torque_rate = inertia_kg_m2_ * jerk + c * accel + hinge.derivatives()[0] * rate +
-                             hinge.derivatives()[1] * speed_rate(p_, t_s);
+                             hinge.derivatives()[1] * speed_rate(t_s);
   const double lead = current_loop_rad_per_s_ > 0.0 ? torque_rate / current_loop_rad_per_s_ : 0.0;
   return torque + lead - hinge_torque_N_m(angle_for(demand_N, v0), v0);
 }

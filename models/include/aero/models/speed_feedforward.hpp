@@ -39,6 +39,8 @@
 #include "aero/models/traction_capacity.hpp"
 #include "aero/models/vehicle_plant.hpp"
 
+#include <array>
+#include <cstddef>
 #include <functional>
 
 namespace aero::models {
@@ -63,6 +65,13 @@ class SpeedFeedforward {
   [[nodiscard]] double reference_angle(double t_s, double demand_N) const;
 
  private:
+  /// One kink of v(t): the slope changes by `change_m_per_s2` at `time_s`.
+  struct Kink {
+    double time_s{0.0};
+    double change_m_per_s2{0.0};
+  };
+  /// v̇ of the piecewise-linear v(t) at t [m/s²] (the slope after a kink at t itself).
+  [[nodiscard]] double speed_rate(double t_s) const;
   [[nodiscard]] double downforce_N(double alpha_rad, double speed_m_per_s) const;
   [[nodiscard]] double hinge_torque_N_m(double alpha_rad, double speed_m_per_s) const;
 
@@ -73,6 +82,8 @@ class SpeedFeedforward {
   double static_normal_force_N_{0.0}; ///< F_N0
   double current_loop_rad_per_s_{0.0};  ///< ω_c (dc motor), 0 for the ideal one
   double alpha_lo_rad_{0.0}, alpha_hi_rad_{0.0};
+  std::array<Kink, 2> kinks_{};  ///< Braking start and end (fixed size: nothing allocates per call).
+  std::size_t n_kinks_{0};        ///< 0 when the speed is constant.
 };
 
 /// The feed-forward as the loop takes it, or an empty function when the speed is constant (then
