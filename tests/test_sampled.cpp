@@ -66,6 +66,16 @@ ScenarioProblem seed_sampled(double sample_time_s, PlantSelection plant, double 
   return build_scenario(config, setup, plant).front();
 }
 
+/// x' = −a·x + b·u, y = x.
+StateSpace first_order_plant(double a, double b) {
+  StateSpace plant;
+  plant.A = Matrix::Constant(1, 1, -a);
+  plant.B = Matrix::Constant(1, 1, b);
+  plant.C = Matrix::Constant(1, 1, 1.0);
+  plant.D = Matrix::Zero(1, 1);
+  return plant;
+}
+
 double traction(const ScenarioProblem& sp, double t, VectorConstRef z) {
   Vector out(static_cast<Eigen::Index>(sp.signals.size()));
   sp.evaluate_signals(t, z, out);
@@ -79,11 +89,7 @@ TEST_CASE("first-order plant under a discrete integral controller follows its cl
   // e[k] = r − y(t_k), v held on [t_k, t_{k+1}). Exactly between samples:
   // x[k+1] = φ x[k] + γ v[k], φ = e^{−aT}, γ = b(1 − φ)/a (hand recursion, std::exp only).
   const double a = 5.0, b = 2.0, ki = 30.0, t = 0.01, r = 1.5;
-  StateSpace plant;
-  plant.A = Matrix::Constant(1, 1, -a);
-  plant.B = Matrix::Constant(1, 1, b);
-  plant.C = Matrix::Constant(1, 1, 1.0);
-  plant.D = Matrix::Zero(1, 1);
+  const StateSpace plant = first_order_plant(a, b);
   StateSpace integral;
   integral.A = Matrix::Zero(1, 1);
   integral.B = Matrix::Constant(1, 1, 1.0);
@@ -381,11 +387,7 @@ TEST_CASE("a feed-forward adds to the controller's output: continuous, and held 
   // feed-forward extrapolated to the middle of the hold from its last two samples, which for the
   // ramp is exact, u_k = r·(t_k + T/2), so x_{k+1} = e^{-aT} x_k + b (1 - e^{-aT})/a · r·(t_k + T/2).
   const double a = 2.0, b = 3.0, r = 0.7, t = 0.05;
-  StateSpace plant;
-  plant.A = Matrix::Constant(1, 1, -a);
-  plant.B = Matrix::Constant(1, 1, b);
-  plant.C = Matrix::Constant(1, 1, 1.0);
-  plant.D = Matrix::Zero(1, 1);
+  const StateSpace plant = first_order_plant(a, b);
   LoopSpec spec;
   spec.plant = make_plant(to_control_system(plant), true);
   spec.x_trim = Vector::Zero(1);

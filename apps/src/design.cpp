@@ -16,14 +16,6 @@
 namespace aero::app {
 namespace {
 
-NumberMatrix rows_of(const Matrix& m) {
-  NumberMatrix out(static_cast<std::size_t>(m.rows()));
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    for (Eigen::Index j = 0; j < m.cols(); ++j) out[static_cast<std::size_t>(i)].push_back(m(i, j));
-  }
-  return out;
-}
-
 nlohmann::json complex_json(const ComplexVector& poles) {
   nlohmann::json out = nlohmann::json::array();
   for (const Complex& p : poles) out.push_back({json_number(p.real()), json_number(p.imag())});

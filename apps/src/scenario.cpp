@@ -266,17 +266,13 @@ void check_torque_limit(const Config& config, const ScenarioSetup& s) {
 
 }  // namespace
 
-namespace {
-
-NumberMatrix to_rows(const Matrix& m) {
+NumberMatrix rows_of(const Matrix& m) {
   NumberMatrix rows(static_cast<std::size_t>(m.rows()));
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     for (Eigen::Index j = 0; j < m.cols(); ++j) rows[static_cast<std::size_t>(i)].push_back(m(i, j));
   }
   return rows;
 }
-
-}  // namespace
 
 Config with_schedule_held(const Config& config, double speed_m_per_s) {
   if (config.controller.type != ControllerType::kScheduled) return config;
@@ -285,11 +281,11 @@ Config with_schedule_held(const Config& config, double speed_m_per_s) {
   StateSpaceControllerConfig& m = out.controller.state_space;
   out.controller.type = ControllerType::kStateSpace;
   out.controller.gain = 1.0;  // the realisation carries it
-  m.a = to_rows(held.feedback.A);
-  m.b = to_rows(held.feedback.B);
-  m.c = to_rows(held.feedback.C);
+  m.a = rows_of(held.feedback.A);
+  m.b = rows_of(held.feedback.B);
+  m.c = rows_of(held.feedback.C);
   m.d = held.feedback.D(0, 0);
-  m.br = held.reference_input.size() > 0 ? to_rows(held.reference_input) : NumberMatrix{};
+  m.br = held.reference_input.size() > 0 ? rows_of(held.reference_input) : NumberMatrix{};
   m.dr = held.reference_feedthrough;
   m.schedule_speeds.clear();
   if (const std::optional<InputGainTable> gain = make_input_gain(config.controller)) {

@@ -83,6 +83,9 @@ struct ScenarioSetup {
 /// observer follows (README, "Braking").
 [[nodiscard]] ScenarioSetup make_setup(const Config& config);
 
+/// A matrix as the rows of a TOML array of arrays (NumberMatrix), as controller.ss_* take them.
+[[nodiscard]] NumberMatrix rows_of(const Matrix& m);
+
 /// The configuration with a scheduled controller replaced by the state-space controller the
 /// schedule gives at `speed_m_per_s` (controller.gain folded in) and the input-gain table by its
 /// row there; any other controller unchanged.
