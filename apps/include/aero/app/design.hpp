@@ -28,7 +28,7 @@ namespace aero::app {
 /// spec` on configs/high-fidelity.toml scheduled at 20…60 m/s, margins at the trim and at the
 /// operating point; README, "Designing a controller"): 10 of the 15 constant-speed points at
 /// 20…60 m/s pass with these at every speed; configs/high-fidelity-design.args sets seven of them
-/// per speed on a 5 m/s grid and passes all 27 constant-speed points there.
+/// per speed on a 5 m/s grid (and 57.5 m/s) and passes the whole envelope (README).
 struct DesignTuning {
   double integral_bandwidth_rad_per_s{29.1};  ///< ω_i [rad/s].
   double output_weight{2.7};                  ///< w_y [-].
