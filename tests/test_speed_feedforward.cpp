@@ -61,6 +61,12 @@ TEST_CASE("speed feed-forward: the downforce and angle a demand needs are the pl
     CHECK_THAT(restored_N, WithinRel(ff.downforce_for(demand), 1e-12));
     CHECK(alpha > s.alpha_rad);
   }
+  // The stall model's lift has the trim's value at 10.3° too, below its attached-flow peak: the
+  // angle is sought on the rising stretch through the trim, whatever the starting guess.
+  const double trim_downforce_N = vehicle_reference_downforce_N(c.plant);
+  const double pre_stall_N = vehicle_aero_loads<double, double>(c.plant, 0.179060192117872, 60.0).downforce_N;
+  CHECK_THAT(pre_stall_N, WithinRel(trim_downforce_N, 1e-12));
+  CHECK_THAT(ff.angle_for(0.0, 60.0, 0.2), WithinAbs(c.plant.base.trim_angle_rad, 1e-12));
   // Below v₀/√1.54 = 48.3 m/s not even the lift maximum restores the trim's downforce: held there.
   CHECK_THAT(ff.angle_for(1.0, 40.0), WithinAbs(traction_envelope(c.plant, limits, 60.0).increase.alpha_rad, 1e-15));
   CHECK(ff(0.5, 5.0) == 0.0);  // constant speed before braking: nothing to add
@@ -148,4 +154,17 @@ TEST_CASE("speed feed-forward alone holds the trim's downforce on the nonlinear 
   const double predicted = 2.0 * trim_downforce / 60.0 * c.plant.vehicle.deceleration_m_per_s2 * tau * peak_filter_shape();
   CHECK_THAT(downforce_error, WithinRel(predicted, 1e-3));  // 0.0804 N
   CHECK(traction_error < 1e-3);
+}
+
+TEST_CASE("speed feed-forward: the configuration refuses a filter it cannot differentiate, or no loop",
+          "[feedforward][bad-input]") {
+  using Catch::Matchers::Contains;
+  const std::string hf = std::string(AERO_SOURCE_DIR) + "/configs/high-fidelity.toml";
+  CHECK_THROWS_WITH(aero::app::load_config(hf, {"controller.speed_feedforward_filter_s=1e-6"}),
+                    Contains("controller.speed_feedforward_filter_s = 1e-06 s") && Contains("at least 0.0001 s"));
+  CHECK_THROWS_WITH(aero::app::load_config(hf, {"controller.speed_feedforward_filter_s=0.003", "controller.type=\"none\""}),
+                    Contains("needs a controller"));
+  CHECK_THROWS_WITH(aero::app::load_config(hf, {"controller.speed_feedforward_filter_s=-1"}),
+                    Contains("controller.speed_feedforward_filter_s"));
+  CHECK_NOTHROW(aero::app::load_config(hf, {"controller.speed_feedforward_filter_s=1e-4"}));
 }

@@ -1,5 +1,6 @@
 #include "aero/app/config.hpp"
 
+#include "aero/models/speed_feedforward.hpp"
 #include "aero/models/vehicle_parameters.hpp"
 #include "aero/solvers/registry.hpp"
 
@@ -537,6 +538,23 @@ void validate_sampling(const ControllerConfig& c) {
   }
 }
 
+/// The speed feed-forward: 0 (none) or a filter time it can differentiate (models/speed_feedforward.hpp
+/// takes α_r''' by differences on a step of τ/20), and a loop to add it to.
+void validate_feedforward(const ControllerConfig& c) {
+  const double tau = c.speed_feedforward_filter_s;
+  if (tau == 0.0) return;
+  if (tau < models::kMinSpeedFeedforwardFilter_s) {
+    throw ConfigError(fmt::format("controller.speed_feedforward_filter_s = {} s: use 0 (none) or at least {} s (the "
+                                  "feed-forward differentiates the filtered speed three times on a step of a 20th of it)",
+                                  tau, models::kMinSpeedFeedforwardFilter_s));
+  }
+  if (c.type == ControllerType::kNone) {
+    throw ConfigError(fmt::format("controller.speed_feedforward_filter_s = {} s needs a controller: controller.type = "
+                                  "\"none\" is the open loop",
+                                  tau));
+  }
+}
+
 void validate_consistency(const Config& c) {
   if (c.actuator.angle_min_rad >= c.actuator.angle_max_rad) {
     throw ConfigError(fmt::format("actuator.angle_min_rad = {} must be below actuator.angle_max_rad = {}",
@@ -557,6 +575,7 @@ void validate_consistency(const Config& c) {
                                   to_string(c.controller.anti_windup)));
   }
   validate_sampling(c.controller);
+  validate_feedforward(c.controller);
   if (c.scenario.output_step_s > c.scenario.t_end_s) {
     throw ConfigError(fmt::format("scenario.output_step_s = {} s is longer than scenario.t_end_s = {} s",
                                   c.scenario.output_step_s, c.scenario.t_end_s));

@@ -12,9 +12,11 @@
 // measures ΔF_f): at rest F_N = F_L + m·g, so r = μ₀·ΔF_N·(1 + p_D2·(F_N0 + ΔF_N)/F_N0) with
 // ΔF_N = F_L* − F_L(α₀, v₀), a quadratic in ΔF_N whose root continuous with r/μ₀ is taken:
 //   ΔF_N = 2r / (b + √(b² + 4·a·r)),  a = μ₀·p_D2/F_N0,  b = μ₀·(1 + p_D2).
-// The angle α*(r, v) solves F_L(α, v) = F_L* on the monotonic stretch of the lift curve between the
-// traction envelope's reduction and increase angles at v₀ (held at the ends beyond them), by a
-// bracketed Newton iteration with the exact slope (AutoDiff through the aero model).
+// The angle α*(r, v) solves F_L(α, v) = F_L* on the stretch of the lift curve through the trim
+// angle where F_L rises — up to the traction envelope's increase angle, down to the reduction's
+// or to where the lift stops falling (the stall model's attached-flow peak lies below a
+// post-stall trim) — held at its ends beyond them, by a bracketed Newton iteration with the exact
+// slope (AutoDiff through the aero model).
 //
 // The speed the feed-forward follows is the measured speed through the filter
 //   H(s) = (1 + 4τs + 6τ²s²)/(1 + τs)⁴   (τ = filter_time_s): unit DC gain, 1 − H = O(s³), so on a
@@ -42,12 +44,18 @@
 #include <array>
 #include <cstddef>
 #include <functional>
+#include <limits>
 
 namespace aero::models {
 
+/// The shortest filter time [s]: α_r''' comes from differences on a step of τ/20, whose rounding
+/// error grows as ε·α/(τ/20)³ — at 10⁻⁴ s about 1 rad/s³, 10⁻⁴ N·m through J_eff/ω_c.
+inline constexpr double kMinSpeedFeedforwardFilter_s = 1e-4;
+
 class SpeedFeedforward {
  public:
-  /// Throws std::invalid_argument for a non-positive or non-finite filter time, and as
+  /// Throws std::invalid_argument for a filter time below kMinSpeedFeedforwardFilter_s or not
+  /// finite, and as
   /// traction_envelope does for the car at its nominal speed.
   SpeedFeedforward(const VehiclePlantParameters& p, const TractionLimits& limits, double filter_time_s);
 
@@ -57,12 +65,15 @@ class SpeedFeedforward {
   /// F_L* [N]: the steady downforce that delivers `demand_N` against the trim at v₀.
   [[nodiscard]] double downforce_for(double demand_N) const;
   /// α*(r, v) [rad]: the angle where F_L(α, v) = downforce_for(r), held at the ends of the
-  /// monotonic stretch [α_lo, α_hi] of the lift curve.
-  [[nodiscard]] double angle_for(double demand_N, double speed_m_per_s) const;
+  /// rising stretch [α_lo, α_hi] of the lift curve through the trim; Newton from `guess_rad` when it lies
+  /// inside (else from the middle), to 2 ulp.
+  [[nodiscard]] double angle_for(double demand_N, double speed_m_per_s,
+                                 double guess_rad = std::numeric_limits<double>::quiet_NaN()) const;
   /// v_f(t) [m/s]: the measured speed through H(s).
   [[nodiscard]] double filtered_speed(double t_s) const;
   /// α_r(t) = α*(r, v_f(t)) [rad].
-  [[nodiscard]] double reference_angle(double t_s, double demand_N) const;
+  [[nodiscard]] double reference_angle(double t_s, double demand_N,
+                                       double guess_rad = std::numeric_limits<double>::quiet_NaN()) const;
 
  private:
   /// One kink of v(t): the slope changes by `change_m_per_s2` at `time_s`.
