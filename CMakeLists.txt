@@ -15,7 +15,15 @@ option(AERO_BUILD_PYTHON "Build the Python module activeaero (python/; pybind11,
 
 # Dependencies: Debian packages, installed by scripts/install-deps.sh.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# SUNDIALS: Debian's 6.4.1, or the same version from Debian's source package built with -O3 by
+# scripts/build-sundials.sh (Debian's binary is unoptimised; README, "Performance"), preferred
+# when it is there.
+set(AERO_SUNDIALS_PREFIX "/opt/activeaero/sundials-6.4.1" CACHE PATH "An optimised SUNDIALS build (scripts/build-sundials.sh), preferred when present")
+if(EXISTS "${AERO_SUNDIALS_PREFIX}/lib/cmake/sundials/SUNDIALSConfig.cmake")
+  set(SUNDIALS_DIR "${AERO_SUNDIALS_PREFIX}/lib/cmake/sundials" CACHE PATH "SUNDIALS' CMake package" FORCE)
+endif()
 find_package(SUNDIALS 6.4 REQUIRED)
+message(STATUS "SUNDIALS ${SUNDIALS_VERSION} from ${SUNDIALS_DIR}")
 find_package(Boost 1.74 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)

@@ -19,6 +19,7 @@ PREFIX ?= /usr/local
 
 deps:
 	@bash scripts/install-deps.sh
+	@bash scripts/build-sundials.sh
 
 build: deps
 	@cmake --preset release >/dev/null

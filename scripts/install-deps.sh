@@ -8,7 +8,7 @@ set -euo pipefail
 packages=(build-essential cmake libsundials-dev libeigen3-dev libboost-dev catch2
           libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
           gnuplot-nox pybind11-dev python3-dev python3-numpy python3-pandas python3-pytest
-          python3-matplotlib libslicot-dev)
+          python3-matplotlib libslicot-dev xz-utils)
 [ $# -gt 0 ] && packages=("$@")
 
 missing=()
