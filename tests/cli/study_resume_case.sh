@@ -8,7 +8,8 @@ set -u
 work=$1 exe=$2
 rm -rf "$work"
 mkdir -p "$work"
-args=(study linearization --set scenario.t_end_s=1 --sweep scenario.demand_step_N=0.5:30:24 --jobs 1)
+# 10 s per point: long enough (≈ 20 ms a point with the optimised CVODE) that a kill lands mid-study.
+args=(study linearization --set scenario.t_end_s=10 --sweep scenario.demand_step_N=0.5:30:24 --jobs 1)
 fail() { echo "FAIL: $*"; exit 1; }
 
 "$exe" "${args[@]}" -o "$work/reference" >/dev/null 2>&1 || fail "reference run failed"
@@ -16,10 +17,10 @@ fail() { echo "FAIL: $*"; exit 1; }
 # Waits until DIR/journal.jsonl holds at least N points (header + N lines), at most 120 s.
 wait_for_points() {
   local journal=$1/journal.jsonl n=$2 pid=$3
-  for _ in $(seq 1 2400); do
+  for _ in $(seq 1 12000); do
     if [ -f "$journal" ] && [ "$(wc -l <"$journal")" -gt "$n" ]; then return 0; fi
     kill -0 "$pid" 2>/dev/null || return 1
-    sleep 0.05
+    sleep 0.01
   done
   return 1
 }
@@ -44,7 +45,7 @@ done_points=$(($(wc -l <"$work/killed/journal.jsonl") - 1))
 echo "killed after $done_points journaled points"
 
 # A different sweep is refused and the journal kept.
-"$exe" study linearization --set scenario.t_end_s=1 --sweep scenario.demand_step_N=0.5:30:25 --jobs 1 \
+"$exe" study linearization --set scenario.t_end_s=10 --sweep scenario.demand_step_N=0.5:30:25 --jobs 1 \
   -o "$work/killed" --resume >"$work/out" 2>&1
 rc=$?
 [ "$rc" -eq 2 ] || fail "a resume with a different sweep exited $rc, expected 2: $(cat "$work/out")"
