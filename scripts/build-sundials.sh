@@ -17,11 +17,8 @@ prefix=${AERO_SUNDIALS_PREFIX:-/opt/activeaero/sundials-6.4.1}
 version=6.4.1+dfsg1-3
 if [ -f "$prefix/lib/cmake/sundials/SUNDIALSConfig.cmake" ]; then exit 0; fi
 
-if [ "$(id -u)" -eq 0 ]; then
-  as_root=()
-elif command -v sudo >/dev/null 2>&1; then
-  as_root=(sudo)
-else
+source "$(dirname "$0")/as-root.sh"
+if ! find_as_root; then
   echo "build-sundials: not root and no sudo: keeping Debian's unoptimised libsundials" >&2
   exit 0
 fi

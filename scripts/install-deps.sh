@@ -19,11 +19,8 @@ for p in "${packages[@]}"; do
 done
 [ ${#missing[@]} -eq 0 ] && exit 0
 
-if [ "$(id -u)" -eq 0 ]; then
-  as_root=()
-elif command -v sudo >/dev/null 2>&1; then
-  as_root=(sudo)
-else
+source "$(dirname "$0")/as-root.sh"
+if ! find_as_root; then
   echo "install-deps: missing packages (${missing[*]}) and not root, and sudo is not available" >&2
   exit 1
 fi
