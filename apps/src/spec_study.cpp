@@ -86,31 +86,27 @@ Config operating_point_config(const Config& c, const std::optional<InputGainTabl
   return op;
 }
 
-/// `gain`: the run's input-gain table (ScenarioSetup::input_gain), or none.
-void judge_margins(SpecOutcome& o, const Config& c, const std::optional<InputGainTable>& gain) {
-  std::tie(o.gain_margin_trim_dB, o.phase_margin_trim_deg) = margins_dB_deg(c);
-  o.operating_alpha_rad = models::steady_point_for_demand(c.plant, traction_limits(c.actuator), c.plant.base.speed_m_per_s,
-                                                          o.point.demand_N)
-                              .alpha_rad;
-  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(c, gain, o.operating_alpha_rad));
+/// The margins judged: of the configured loop at its trim (where the step starts) and of the loop
+/// `op` where the run ends, re-trimmed at `op_alpha_rad` with k(r, v) of the run's input-gain
+/// table (ScenarioSetup::input_gain, or none) folded in; the worse of the two.
+void judge_margins(SpecOutcome& o, const Config& trim, const Config& op, double op_alpha_rad,
+                   const std::optional<InputGainTable>& gain) {
+  std::tie(o.gain_margin_trim_dB, o.phase_margin_trim_deg) = margins_dB_deg(trim);
+  o.operating_alpha_rad = op_alpha_rad;
+  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(op, gain, op_alpha_rad));
   o.gain_margin_dB = std::min(o.gain_margin_trim_dB, o.gain_margin_op_dB);
   o.phase_margin_deg = std::min(o.phase_margin_trim_deg, o.phase_margin_op_deg);
 }
 
-/// Braking: the loop at the trim the run starts from and where its window ends — the plant
-/// re-trimmed at the speed and flap angle reached, the controller as it runs there (held at the
-/// start speed with the speed feed-forward, make_setup; else scheduled at the end speed).
-void judge_braking_margins(SpecOutcome& o, const Config& c, double end_speed_m_per_s, double end_alpha_rad) {
-  std::tie(o.gain_margin_trim_dB, o.phase_margin_trim_deg) = margins_dB_deg(c);
+/// Braking: the loop where the window ends — at the speed reached, with the controller as it runs
+/// there (held at the start speed with the speed feed-forward, as make_setup holds it; else
+/// scheduled at the end speed).
+Config braking_end_config(const Config& c, double end_speed_m_per_s) {
   Config end = c.controller.speed_feedforward_filter_s > 0.0 ? with_schedule_held(c, c.plant.base.speed_m_per_s) : c;
   end.plant.vehicle.speed_profile = models::SpeedProfile::kConstant;
   end.plant.base.speed_m_per_s = end_speed_m_per_s;
   validate_config(end);
-  o.operating_alpha_rad = end_alpha_rad;
-  const std::optional<InputGainTable> gain = make_setup(end).input_gain;
-  std::tie(o.gain_margin_op_dB, o.phase_margin_op_deg) = margins_dB_deg(operating_point_config(end, gain, end_alpha_rad));
-  o.gain_margin_dB = std::min(o.gain_margin_trim_dB, o.gain_margin_op_dB);
-  o.phase_margin_deg = std::min(o.phase_margin_trim_deg, o.phase_margin_op_deg);
+  return end;
 }
 
 }  // namespace
@@ -151,9 +147,12 @@ SpecOutcome run_spec_point(const Config& config, const SpecPoint& point, const S
                                                summary.min_alpha_rad <= c.actuator.angle_min_rad);
     if (point.braking) {
       const PlantRun& run = r.runs.front();
-      judge_braking_margins(o, c, run.signal("speed").back(), run.signal("alpha").back());
+      judge_margins(o, c, braking_end_config(c, run.signal("speed").back()), run.signal("alpha").back(), r.setup.input_gain);
     } else {
-      judge_margins(o, c, r.setup.input_gain);
+      const double settled_alpha_rad =
+          models::steady_point_for_demand(c.plant, traction_limits(c.actuator), c.plant.base.speed_m_per_s, point.demand_N)
+              .alpha_rad;
+      judge_margins(o, c, c, settled_alpha_rad, r.setup.input_gain);
     }
     judge(o, spec, c.plant.motor.model == models::MotorModel::kDc ? c.plant.motor.current_limit_A : 0.0);
   } catch (const std::exception& e) {
